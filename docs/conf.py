@@ -42,3 +42,5 @@ html_theme_options = {
     "footer_end": [],
 }
 html_static_path = []
+# The site is flat (one level of pages): no empty "section navigation" sidebar.
+html_sidebars = {"**": []}
