@@ -37,9 +37,9 @@ def test_csv_time_ms_accel_g_with_metadata(tmp_path):
     t = np.arange(-100, 1500) / FS
     a = _half_sine(t)
     f = _csv(tmp_path / "p.csv", ["time_ms", "accel_g", "note"], [(ti * 1e3, ai / G0, 1) for ti, ai in zip(t, a)],
-             comments=["v0_m_s: 15.5", "mass_kg = 1250"])
+             comments=["v0_m_s: 14.5", "mass_kg = 1250"])
     p = read_pulse(f)
-    assert (p.fmt, p.quantity, p.v0, p.mass) == ("csv", "acceleration", 15.5, 1250.0)
+    assert (p.fmt, p.quantity, p.v0, p.mass) == ("csv", "acceleration", 14.5, 1250.0)
     np.testing.assert_allclose(p.t, t, atol=1e-12)
     np.testing.assert_allclose(p.values, a, rtol=1e-10, atol=1e-9)
     m = metrics_of(process(p, cfc=None))

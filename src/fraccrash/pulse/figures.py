@@ -1,29 +1,36 @@
-"""Figures of a processed pulse. Every function returns a matplotlib Figure (Agg) and never shows or saves it."""
+"""Figures of a processed pulse. Every function returns a matplotlib Figure and never shows or saves it.
+
+The figures are built on :class:`matplotlib.figure.Figure` directly, not through pyplot: no backend is
+chosen and no global state is touched.
+"""
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from .metrics import PulseMetrics
 from .processing import ProcessedPulse
 from .readers import G0
 
 
+def _fmt(x, spec: str, scale: float = 1.0) -> str:
+    return "n/a" if x is None else format(x * scale, spec)
+
+
 def _marks(ax, m: PulseMetrics, label: bool = False) -> None:
-    ax.axvline(m.time_of_max_crush_s * 1e3, color="tab:blue", ls="--", lw=0.8,
-               label="max crush" if label else None)
-    if m.separated:
+    if m.time_of_max_crush_s is not None:
+        ax.axvline(m.time_of_max_crush_s * 1e3, color="tab:blue", ls="--", lw=0.8,
+                   label="max crush" if label else None)
+    if m.separated and m.separation_time_s is not None:
         ax.axvline(m.separation_time_s * 1e3, color="tab:red", ls="--", lw=0.8,
                    label="separation" if label else None)
 
 
 def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7.5, 8.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
     tms = p.t * 1e3
     if p.quantity == "acceleration" and p.cfc is not None:
         axes[0].plot(tms, p.raw / G0, color="0.7", lw=0.7, label="unfiltered")
@@ -46,29 +53,34 @@ def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
         _marks(ax, m, label=ax is axes[0])
         ax.grid(alpha=0.3)
     axes[0].legend(loc="lower right", fontsize=8)
-    text = (f"dv = {m.delta_v_m_s:.2f} m/s, C_max = {m.max_crush_m * 1e3:.0f} mm at "
-            f"{m.time_of_max_crush_s * 1e3:.1f} ms, e = {m.restitution:.3f}")
+    text = (f"dv = {_fmt(m.delta_v_m_s, '.2f')} m/s, C_max = {_fmt(m.max_crush_m, '.0f', 1e3)} mm at "
+            f"{_fmt(m.time_of_max_crush_s, '.1f', 1e3)} ms, e = {_fmt(m.restitution, '.3f')}")
     fig.suptitle(f"{title}\n{text}" if title else text, fontsize=10)
     return fig
 
 
 def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation)."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(6.5, 4.8), layout="constrained")
+    ax = fig.subplots()
     s = p.after_contact()
     t, a, c = p.t[s], p.a[s], p.crush[s]
-    keep = t <= m.separation_time_s + 0.5 * p.dt
+    end = m.separation_time_s if m.separation_time_s is not None else t[-1]
+    keep = t <= end + 0.5 * p.dt
     if m.mass_kg is not None:
         ax.plot(c[keep], -m.mass_kg * a[keep] / 1e3, color="tab:green")
         ax.set_ylabel("contact force -m a [kN]")
     else:
         ax.plot(c[keep], -a[keep] / G0, color="tab:green")
         ax.set_ylabel("contact force / weight, -a/g")
-    ax.axvline(m.max_crush_m, color="tab:blue", ls="--", lw=0.8, label=f"C_max = {m.max_crush_m * 1e3:.0f} mm")
+    if m.max_crush_m is not None:
+        ax.axvline(m.max_crush_m, color="tab:blue", ls="--", lw=0.8, label=f"C_max = {m.max_crush_m * 1e3:.0f} mm")
     ax.axhline(0, color="gray", lw=0.5)
     ax.set_xlabel("dynamic crush [m]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    if m.max_crush_m is not None:
+        ax.legend(loc="best", fontsize=8)
     extra = "" if m.energy_absorbed_j is None else f", E = {m.energy_absorbed_j / 1e3:.1f} kJ"
-    ax.set_title(f"{title}  ESW = {m.esw_m_s2 / G0:.1f} g{extra}".strip(), fontsize=10)
+    esw = "n/a" if m.esw_m_s2 is None else f"{m.esw_m_s2 / G0:.1f}"
+    ax.set_title(f"{title}  ESW = {esw} g{extra}".strip(), fontsize=10)
     return fig

@@ -4,13 +4,21 @@ With a(t) the vehicle's longitudinal acceleration (forward positive, so negative
 v(t) = v0 + integral of a, and the dynamic crush C(t) = integral of v from first contact (t = 0):
 
 * **Maximum dynamic crush** C_max = max C(t), reached at t_m (where v crosses zero).
-* **Separation** t_s: the first instant after t_m at which a(t) >= 0 (linear interpolation between
-  samples): from then on nothing pushes the vehicle away any more (a barrier can only push), so v has
-  reached its most negative value. A record that ends first gives t_s = its end.
-* **Rebound velocity** v_r = max(0, -v(t_s)), a speed (m/s, positive away from the barrier).
-* **Coefficient of restitution** e = v_r / v0: the rebound velocity at separation over the impact
-  velocity.
-* **Delta-v** = v0 - v(t_s) = v0 + v_r: the velocity change of the impact.
+* **Separation** t_s, made robust to the ringing of real accelerometers (real pulses ring by hundreds
+  of m/s^2 around zero when the contact ends, so "the first a >= 0 after t_m" would stop at the first
+  ringing cycle). Two steps: (1) the contact is known to have *ended* once the acceleration, low-passed
+  with the SAE J211 CFC 60 filter whatever class the metrics use (:data:`SEPARATION_CFC`; ringing lies
+  far above its 100 Hz), is back at >= 0 after t_m, at t_60; (2) t_s is the sample of the smallest
+  velocity v (of the class the metrics use) in [t_m, t_60 + 10 ms] (:data:`SEPARATION_WINDOW_S`: the
+  low-passed crossing may lead or lag the end of the force by a few ms). v integrates a, so ringing at
+  frequency f and amplitude A moves the minimum by at most about A / (2 pi f); on NHTSA test 7504 v_r
+  ranges from 1.045 m/s (CFC 60) to 1.077 m/s (unfiltered). A record that ends before t_60, or whose
+  smallest velocity is its last sample, has not separated: the rebound metrics are then null.
+* **Rebound velocity** v_r = max(0, -v(t_s)): the vehicle's largest rearward speed after maximum crush
+  (m/s, positive away from the barrier).
+* **Coefficient of restitution** e = v_r / v0: the rebound velocity over the impact velocity.
+* **Delta-v** = v0 - v(t_s) = v0 + v_r: the velocity change of the impact (not the velocity change
+  over the whole record).
 * **ESW**, equivalent square wave, deceleration form: the constant deceleration that stops the vehicle
   from v0 within the same crush, ESW_a = v0^2 / (2 C_max) (m/s^2). Speed form (``esw_m_s``): the barrier
   speed of the crush energy, the impact speed at which a perfectly plastic impact (no rebound) would
@@ -33,12 +41,18 @@ v(t) = v0 + integral of a, and the dynamic crush C(t) = integral of v from first
   Windows lie within the processed record; a record after contact shorter than 50 ms gives none.
 
 ``g`` is standard gravity, 9.80665 m/s^2.
+
+**What the record cannot support is null, never invented.** The vehicle must stop inside the record
+(v <= 1e-6 v0 at some sample after contact) for C_max, t_m, the ESW, the stiffness and everything after
+(a record cut during the crush, or an all-zero pulse, has no maximum crush); it must separate (above)
+for v_r, e, delta-v, ESW_v and the energy; the OLC needs both of its end points and the ASI one 50 ms
+window. Each null metric carries its reason in :attr:`PulseMetrics.unsupported`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -54,6 +68,15 @@ ASI_WINDOW_S = 0.050
 """Moving-average window of EN 1317-1:1998, s."""
 ASI_LIMIT_X_G = 12.0
 """Limit acceleration of the longitudinal axis in the ASI, g."""
+SEPARATION_CFC = 60
+"""CFC class of the low-pass acceleration that tells when the contact has ended (any class used)."""
+SEPARATION_WINDOW_S = 0.010
+"""How far past the CFC 60 end of contact the velocity minimum is searched, s."""
+STOP_TOL = 1e-6
+"""The vehicle has stopped when v <= STOP_TOL v0."""
+SEPARATION_RULE = ("t_s = sample of the smallest v in [t_m, t_60 + 10 ms], t_60 = first instant after t_m at which "
+                   "the CFC 60 acceleration is >= 0; v_r = max(0, -v(t_s))")
+"""The separation rule, as reported in processing.json."""
 
 METRIC_KEYS = ("delta_v_m_s", "max_crush_m", "time_of_max_crush_s", "rebound_velocity_m_s", "restitution",
                "esw_m_s", "effective_stiffness_n_m", "energy_absorbed_j", "olc_g", "asi")
@@ -66,23 +89,23 @@ class PulseMetrics:
 
     v0_m_s: float
     """Impact speed used, m/s."""
-    delta_v_m_s: float
-    """v0 - v(t_s), m/s."""
-    max_crush_m: float
-    """C_max, m."""
-    time_of_max_crush_s: float
+    delta_v_m_s: float | None
+    """v0 - v(t_s), m/s (None without separation)."""
+    max_crush_m: float | None
+    """C_max, m (None if the vehicle does not stop within the record)."""
+    time_of_max_crush_s: float | None
     """t_m, s after first contact."""
-    separation_time_s: float
-    """t_s, s after first contact (the record's end if the pulse had not ended)."""
+    separation_time_s: float | None
+    """t_s, s after first contact (None without separation)."""
     separated: bool
-    """Whether a(t) >= 0 was reached after t_m within the record."""
-    rebound_velocity_m_s: float
+    """Whether the vehicle separated from the barrier within the record (see the module docstring)."""
+    rebound_velocity_m_s: float | None
     """v_r = max(0, -v(t_s)), m/s."""
-    restitution: float
+    restitution: float | None
     """e = v_r / v0."""
-    esw_m_s: float
+    esw_m_s: float | None
     """Speed form of the ESW, sqrt(v0^2 - v_r^2), m/s."""
-    esw_m_s2: float
+    esw_m_s2: float | None
     """Deceleration form of the ESW, v0^2 / (2 C_max), m/s^2."""
     mass_kg: float | None
     """Vehicle mass used, kg, or None."""
@@ -98,6 +121,10 @@ class PulseMetrics:
     """End of the OLC restraint phase, s."""
     asi: float | None
     """Longitudinal ASI (EN 1317-1:1998 averaging), or None for a record shorter than the window."""
+    unsupported: dict = field(default_factory=dict)
+    """metric key -> why the record cannot support it (that metric is None)."""
+    separation_detect_time_s: float | None = None
+    """t_60: when the CFC 60 acceleration is back at >= 0 after t_m (None if it never is)."""
 
     def as_dict(self) -> dict:
         """The content of metrics.json: exactly the keys of :data:`METRIC_KEYS` (mass ones when known)."""
@@ -109,37 +136,41 @@ class PulseMetrics:
     def details(self) -> dict:
         """Intermediate figures worth reporting next to the metrics."""
         return {"v0_m_s": self.v0_m_s, "mass_kg": self.mass_kg, "separation_time_s": self.separation_time_s,
-                "separated": self.separated, "esw_deceleration_m_s2": self.esw_m_s2,
-                "esw_deceleration_g": self.esw_m_s2 / G0, "olc_t1_s": self.olc_t1_s, "olc_t2_s": self.olc_t2_s,
+                "separated": self.separated, "separation_detect_time_s": self.separation_detect_time_s,
+                "separation_rule": SEPARATION_RULE, "esw_deceleration_m_s2": self.esw_m_s2,
+                "esw_deceleration_g": None if self.esw_m_s2 is None else self.esw_m_s2 / G0,
+                "olc_t1_s": self.olc_t1_s, "olc_t2_s": self.olc_t2_s,
                 "asi_edition": "EN 1317-1:1998 (50 ms moving average, x only, limit 12 g)",
-                "g_m_s2": G0}
+                "g_m_s2": G0, "null_metrics": dict(self.unsupported)}
+
+    def warnings(self) -> list[str]:
+        """One sentence per metric the record cannot support."""
+        return [f"{k} is null: {why}" for k, why in self.unsupported.items()]
 
 
-def _interp_crossing(t: np.ndarray, f: np.ndarray, i: int) -> float:
-    """Time where f crosses zero between samples i-1 (f < 0) and i (f >= 0)."""
-    if i == 0 or f[i] == f[i - 1]:
-        return float(t[i])
-    return float(t[i - 1] + (t[i] - t[i - 1]) * (-f[i - 1]) / (f[i] - f[i - 1]))
+def separation(t: np.ndarray, v: np.ndarray, a_sep: np.ndarray, i_max: int,
+               window: float = SEPARATION_WINDOW_S,
+               ends_at_separation: bool = False) -> tuple[int | None, float | None, str | None]:
+    """(index of t_s, t_60, reason if not separated) after the maximum crush at sample ``i_max``.
 
-
-def separation(t: np.ndarray, a: np.ndarray, i_max: int) -> tuple[float, float, bool]:
-    """(t_s, fraction index, separated): first a >= 0 after sample ``i_max``."""
-    after = np.flatnonzero(a[i_max + 1:] >= 0.0)
+    ``a_sep`` is the acceleration that tells when the contact has ended (the CFC 60 one for measured data,
+    see the module docstring); ``v`` the velocity whose minimum is the rebound. ``ends_at_separation``:
+    the record is known to stop at the separation (a simulation that ends at its separation event).
+    """
+    if ends_at_separation:
+        return t.size - 1, float(t[-1]), None
+    after = np.flatnonzero(a_sep[i_max + 1:] >= 0.0)
     if after.size == 0:
-        return float(t[-1]), float(t.size - 1), False
-    i = i_max + 1 + int(after[0])
-    ts = _interp_crossing(t, a, i)
-    frac = (i - 1) + (ts - t[i - 1]) / (t[i] - t[i - 1]) if i > 0 else float(i)
-    return ts, frac, True
-
-
-def _at(x: np.ndarray, frac: float) -> float:
-    """x at a fractional sample index (linear interpolation)."""
-    i = math.floor(frac)
-    if i >= x.size - 1:
-        return float(x[-1])
-    w = frac - i
-    return float((1 - w) * x[i] + w * x[i + 1])
+        return None, None, (f"the record ends before separation: the CFC {SEPARATION_CFC} acceleration is still "
+                            f"negative at its end (t = {t[-1]:.4g} s)")
+    k = i_max + 1 + int(after[0])
+    t60 = float(t[k])
+    end = int(np.searchsorted(t, t60 + window, side="right"))
+    j = i_max + int(np.argmin(v[i_max:end]))
+    if j == t.size - 1:
+        return None, t60, (f"the velocity is still decreasing at the end of the record (t = {t[-1]:.4g} s): "
+                           "no separation within it")
+    return j, t60, None
 
 
 def olc(t: np.ndarray, v: np.ndarray, crush: np.ndarray, v0: float, *, free: float = OLC_FREE_FLIGHT_M,
@@ -182,15 +213,19 @@ def asi_x(t: np.ndarray, v: np.ndarray, *, window: float = ASI_WINDOW_S) -> floa
 
 
 def compute_metrics(t: np.ndarray, a: np.ndarray, v: np.ndarray, crush: np.ndarray, v0: float,
-                    mass: float | None = None) -> PulseMetrics:
-    """Metrics of a pulse given from first contact on (``t[0] = 0``, uniform step); see the module
-    docstring. ``mass`` in kg enables the effective stiffness and the energy absorbed.
+                    mass: float | None = None, a_sep: np.ndarray | None = None,
+                    ends_at_separation: bool = False) -> PulseMetrics:
+    """Metrics of a pulse given from first contact on (``t[0] = 0``, increasing times); see the module
+    docstring. ``mass`` in kg enables the effective stiffness and the energy absorbed. ``a_sep`` is the
+    acceleration that locates the end of contact (default ``a``; measured data pass the CFC 60 one).
+    ``ends_at_separation`` says that the record stops at the separation (simulations).
     """
     t = np.asarray(t, dtype=float)
     a = np.asarray(a, dtype=float)
     v = np.asarray(v, dtype=float)
     crush = np.asarray(crush, dtype=float)
-    if not (t.size == a.size == v.size == crush.size) or t.size < 3:
+    a_sep = a if a_sep is None else np.asarray(a_sep, dtype=float)
+    if not (t.size == a.size == v.size == crush.size == a_sep.size) or t.size < 3:
         raise InputError("pulse", "t, a, v and crush must be arrays of the same length >= 3")
     if not math.isfinite(v0) or v0 <= 0:
         raise InputError("v0", f"must be > 0, got {v0:g}")
@@ -199,24 +234,61 @@ def compute_metrics(t: np.ndarray, a: np.ndarray, v: np.ndarray, crush: np.ndarr
     if v[-1] > v0 + 1e-6 * v0:
         raise InputError("pulse", f"the velocity ends above v0 ({v[-1]:.3g} > {v0:.3g} m/s): the channel must be "
                          "the vehicle's X acceleration, forward positive (an impact makes it negative)")
-    i_max = int(np.argmax(crush))
-    c_max = float(crush[i_max])
-    if c_max <= 0:
+    if float(np.max(crush)) <= 0:
         raise InputError("pulse", "the crush never becomes positive: is v0 or the sign of the acceleration right?")
-    ts, frac, separated = separation(t, a, i_max)
-    v_s = _at(v, frac)
-    v_r = max(0.0, -v_s)
-    e = v_r / v0
+    why: dict[str, str] = {}
+    c_max = t_m = ts = t60 = v_r = None
+    separated = False
+    if not np.any(v <= STOP_TOL * v0):
+        reason = ("the acceleration is zero throughout the record: there is no impact in it"
+                  if not np.any(a) else
+                  f"the vehicle is still moving forward at the end of the record (v = {v[-1]:.4g} m/s at "
+                  f"t = {t[-1]:.4g} s): no maximum crush inside the record")
+        for key in ("max_crush_m", "time_of_max_crush_s", "rebound_velocity_m_s", "restitution", "delta_v_m_s",
+                    "esw_m_s", "effective_stiffness_n_m", "energy_absorbed_j"):
+            why[key] = reason
+    else:
+        top = float(np.max(crush))
+        i_max = int(np.flatnonzero(crush >= top - 1e-12 * abs(top))[0])  # the first sample of a flat top
+        c_max, t_m = top, float(t[i_max])
+        j, t60, reason = separation(t, v, a_sep, i_max, ends_at_separation=ends_at_separation)
+        if j is None:
+            for key in ("rebound_velocity_m_s", "restitution", "delta_v_m_s", "esw_m_s", "energy_absorbed_j"):
+                why[key] = reason
+        else:
+            separated = True
+            ts = float(t[j])
+            v_r = max(0.0, -float(v[j]))
     olc_v, t1, t2 = olc(t, v, crush, v0)
-    energy = None if mass is None else 0.5 * mass * (v0 ** 2 - v_s ** 2)
-    k_eff = None if mass is None else mass * v0 ** 2 / c_max ** 2
+    if olc_v is None:
+        why["olc_g"] = ("the virtual occupant does not complete its 65 mm free flight within the record" if t1 is None
+                        else "the virtual occupant does not complete its 235 mm restraint phase within the record")
+    asi = asi_x(t, v)
+    if asi is None:
+        why["asi"] = "the record after contact is shorter than the 50 ms ASI window"
+    if mass is None:
+        why.pop("effective_stiffness_n_m", None)
+        why.pop("energy_absorbed_j", None)
     return PulseMetrics(
-        v0_m_s=float(v0), delta_v_m_s=v0 - v_s, max_crush_m=c_max, time_of_max_crush_s=float(t[i_max]),
-        separation_time_s=ts, separated=separated, rebound_velocity_m_s=v_r, restitution=e,
-        esw_m_s=math.sqrt(max(v0 ** 2 - v_r ** 2, 0.0)), esw_m_s2=v0 ** 2 / (2.0 * c_max), mass_kg=mass,
-        effective_stiffness_n_m=k_eff, energy_absorbed_j=energy,
-        olc_g=None if olc_v is None else olc_v / G0, olc_t1_s=t1, olc_t2_s=t2,
-        asi=asi_x(t, v))
+        v0_m_s=float(v0), delta_v_m_s=None if v_r is None else v0 + v_r, max_crush_m=c_max,
+        time_of_max_crush_s=t_m, separation_time_s=ts, separated=separated, rebound_velocity_m_s=v_r,
+        restitution=None if v_r is None else v_r / v0,
+        esw_m_s=None if v_r is None else math.sqrt(max(v0 ** 2 - v_r ** 2, 0.0)),
+        esw_m_s2=None if c_max is None else v0 ** 2 / (2.0 * c_max), mass_kg=mass,
+        effective_stiffness_n_m=None if (mass is None or c_max is None) else mass * v0 ** 2 / c_max ** 2,
+        energy_absorbed_j=None if (mass is None or v_r is None) else 0.5 * mass * (v0 ** 2 - v_r ** 2),
+        olc_g=None if olc_v is None else olc_v / G0, olc_t1_s=t1, olc_t2_s=t2, asi=asi, unsupported=why,
+        separation_detect_time_s=t60)
+
+
+def separation_acceleration(a: np.ndarray, dt: float) -> np.ndarray:
+    """The CFC 60 low-pass of a uniformly sampled acceleration (the end-of-contact detector); ``a`` itself
+    when the sample rate is too low for CFC 60."""
+    from .processing import cfc_filter
+
+    if 1.0 / dt <= 2 * 2.0775 * SEPARATION_CFC:
+        return np.asarray(a, dtype=float)
+    return cfc_filter(np.asarray(a, dtype=float), dt, SEPARATION_CFC)
 
 
 def metrics_of(p: ProcessedPulse, mass: float | None = None) -> PulseMetrics:
@@ -226,9 +298,15 @@ def metrics_of(p: ProcessedPulse, mass: float | None = None) -> PulseMetrics:
     """
     mass = p.mass if mass is None else mass
     s = p.after_contact()
-    m = compute_metrics(p.t[s], p.a[s], p.v[s], p.crush[s], p.v0, mass)
+    # the end of contact from the low-passed acceleration of the whole record (any class used)
+    base = p.raw if p.quantity == "acceleration" else p.a
+    a_sep = separation_acceleration(base, p.dt)[s]
+    m = compute_metrics(p.t[s], p.a[s], p.v[s], p.crush[s], p.v0, mass, a_sep=a_sep)
     asi = asi_x(p.t, p.v)
-    return PulseMetrics(**{**m.__dict__, "asi": asi})
+    why = dict(m.unsupported)
+    if asi is not None:
+        why.pop("asi", None)
+    return PulseMetrics(**{**m.__dict__, "asi": asi, "unsupported": why})
 
 
 def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = None) -> PulseMetrics:
@@ -254,6 +332,9 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
     v0 = units.v0
     if t.size < 3:
         raise InputError("result", f"too short a run for metrics ({t.size} steps)")
+    from ..events import Script
+
+    sep_end = getattr(result, "script", None) is Script.SEPARATION  # the run stops at its separation event
     if cfc is None:
         # from the grid displacements, whatever instant the scheme's velocity array refers to; the nodes
         # need not be uniform (event-fitted schemes)
@@ -266,7 +347,10 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
         uniform = result.resample()  # the filter is defined on a uniform step
         t = uniform["t"] * units.time
         a = uniform["a"] * units.acceleration
+        a_sep = separation_acceleration(a, h)
         a = cfc_filter(a, h, int(cfc))
         v = v0 + cumulative_trapezoid(a, h)
         crush = cumulative_trapezoid(v, h)
-    return compute_metrics(t - t[0], a, v, crush, v0, mass)
+        return compute_metrics(t - t[0], a, v, crush, v0, mass, a_sep=a_sep, ends_at_separation=sep_end)
+    # the exact model output: no ringing, the contact ends where a >= 0
+    return compute_metrics(t - t[0], a, v, crush, v0, mass, ends_at_separation=sep_end)
