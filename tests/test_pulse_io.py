@@ -147,10 +147,10 @@ def test_iso_mme_ambiguous_and_missing_vehicle_channel(tmp_path):
     vals = _pulse_values()
     two = _iso(tmp_path / "two", [("10VEHCCG0000ACXA", "g", -0.02, vals, []),
                                   ("10VEHCCG0000ACXC", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="several vehicle longitudinal acceleration channels.*--channel"):
+    with pytest.raises(InputError, match="several vehicle structure longitudinal acceleration channels at the CG.*--channel"):
         read_pulse(two)
     none = _iso(tmp_path / "none", [("11HEAD0000H3ACXA", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="no vehicle longitudinal acceleration channel.*--channel"):
+    with pytest.raises(InputError, match="no vehicle structure longitudinal acceleration channel.*--channel"):
         read_pulse(none)
 
 
@@ -273,7 +273,7 @@ def test_pulse_command_missing_channel_exits_2(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["pulse", str(folder), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no vehicle longitudinal acceleration channel" in err
+    assert err.count("\n") == 1 and "no vehicle structure longitudinal acceleration channel" in err
     assert not out.exists()
 
 

@@ -50,12 +50,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/fit", help="output directory (default out/fit)")
     g = p.add_argument_group("crash-test pulses (--data is a pulse file)")
     g.add_argument("--on", choices=QUANTITIES, help="fit on this quantity (default: what the channel measures)")
-    g.add_argument("--cfc", default="180", help="SAE J211 class of the channel filter: 60, 180, 600, 1000 or none "
-                   "(default 180)")
+    g.add_argument("--cfc", default="auto", help="SAE J211 class of the channel filter: 60, 180, 600, 1000 or none "
+                   "(default 180; a channel delivered filtered keeps its own class)")
     g.add_argument("--v0", type=float, help="impact speed, m/s (default: the file's, else the model's [units])")
     g.add_argument("--mass", type=float, help="vehicle mass, kg, for stiffnesses in N/m (default: model or file)")
     g.add_argument("--channel", help="ISO-MME channel code (default: the vehicle's longitudinal acceleration)")
-    g.add_argument("--unit", help="unit of an NHTSA X-Y file (g, m/s^2, m/s, km/h, m, mm)")
+    g.add_argument("--unit", help="unit of an NHTSA X-Y file or of a CSV --value-column (g, m/s^2, m/s, km/h, m, mm)")
+    g.add_argument("--time-column", metavar="NAME", help="CSV pulse: the time column, if not time_s or time_ms")
+    g.add_argument("--time-unit", choices=("s", "ms"), help="CSV pulse: the unit of --time-column")
+    g.add_argument("--value-column", metavar="NAME", help="CSV pulse: the value column (with --unit)")
     p.set_defaults(func=run)
 
 
@@ -80,11 +83,13 @@ def is_pulse_file(spec: str) -> bool:
 
 def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, list[str]]:
     """A pulse file as fit data, with the notes that go into fit.json's warnings."""
-    from ..pulse import process, read_pulse
+    from ..pulse import process
     from ..pulse.fitdata import dataset_from_pulse, fit_units
+    from .pulse import _cfc as pulse_cfc
+    from .pulse import read_args_pulse
 
-    cfc = None if str(args.cfc).lower() == "none" else _cfc(args.cfc)
-    pulse = read_pulse(args.data, channel=args.channel, unit=args.unit)
+    cfc = pulse_cfc(args.cfc)
+    pulse = read_args_pulse(args, args.data)
     # v0: --v0, else the file's; an acceleration channel without one takes the model's [units]
     # (velocity and displacement channels carry their own v(T0))
     if args.v0 is not None:
@@ -102,18 +107,6 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
                      "are per kg of vehicle mass.")
     on = args.on or processed.quantity
     return dataset_from_pulse(processed, on, units), notes
-
-
-def _cfc(text: str) -> int:
-    from ..pulse import CFC_CLASSES
-
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value not in CFC_CLASSES:
-        raise InputError("--cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} or none, got {text!r}")
-    return value
 
 
 def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
@@ -209,7 +202,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--free", "give at least one parameter name")
     bounds = parse_bounds(args.bound)
     notes: list[str] = []
-    if not args.data.startswith("paper:") and is_pulse_file(args.data):
+    csv_flags = any(getattr(args, k, None) is not None for k in ("time_column", "time_unit", "value_column"))
+    if not args.data.startswith("paper:") and (csv_flags or is_pulse_file(args.data)):
         data, notes = read_pulse_data(args, model)
     else:
         if args.on not in (None, "displacement"):

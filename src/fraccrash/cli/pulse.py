@@ -1,43 +1,64 @@
 """``fraccrash pulse FILE --out DIR``: crash metrics of a measured (or exported) vehicle pulse.
 
-FILE is a CSV file (time_s|time_ms and accel_g|accel_m_s2|velocity_m_s|displacement_m), an ISO-MME test
-(folder, .mme or .NNN file) or an NHTSA EV5 ASCII X-Y file. Writes metrics.json, processing.json (the
-rules applied and intermediate figures), pulse.png and force_crush.png.
+FILE is a CSV file (time_s|time_ms and accel_g|accel_m_s2|velocity_m_s|displacement_m, or any columns
+named with --time-column/--time-unit and --value-column/--unit), an ISO-MME test (folder, .zip, .mme or
+.NNN file) or an NHTSA EV5 ASCII X-Y file. Writes metrics.json, processing.json (the rules applied,
+intermediate figures and, for each null metric, why the record cannot support it), pulse.png and
+force_crush.png. Null metrics are also reported as warnings on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..errors import InputError
 from ..pulse.figures import force_crush_figure, pulse_figure
 from ..pulse.metrics import metrics_of
-from ..pulse.processing import CFC_CLASSES, process
+from ..pulse.processing import AUTO, CFC_CLASSES, DEFAULT_CFC, process
 from ..pulse.readers import UNIT_NAMES, read_pulse
 from ..rheology import check_finite
 from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
 
 
+def add_pulse_options(g, *, v0_help: str, mass_help: str) -> None:
+    """The options that read and process a pulse file (shared by ``pulse``, ``fit`` and ``compare-models``)."""
+    g.add_argument("--cfc", default=AUTO,
+                   help=f"SAE J211-1 channel frequency class, one of {', '.join(map(str, CFC_CLASSES))}, or 'none' "
+                        f"(default {DEFAULT_CFC}; a channel delivered filtered keeps its own class)")
+    g.add_argument("--v0", type=float, metavar="M_S", help=v0_help)
+    g.add_argument("--mass", type=float, metavar="KG", help=mass_help)
+    g.add_argument("--channel", metavar="CODE", help="ISO-MME channel code (? matches any character)")
+    g.add_argument("--unit", help=f"unit of an X-Y file or of a CSV --value-column: {', '.join(UNIT_NAMES)}")
+    g.add_argument("--time-column", metavar="NAME", help="CSV: the time column, if not time_s or time_ms")
+    g.add_argument("--time-unit", choices=("s", "ms"), help="CSV: the unit of --time-column")
+    g.add_argument("--value-column", metavar="NAME", help="CSV: the value column (give its --unit), if not one of "
+                   "accel_g, accel_m_s2, velocity_m_s, displacement_m")
+
+
+def read_args_pulse(args: argparse.Namespace, path: str):
+    """Read the pulse a command's arguments name (every reading rule checked here)."""
+    return read_pulse(path, channel=args.channel, unit=args.unit, time_column=args.time_column,
+                      time_unit=args.time_unit, value_column=args.value_column)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``pulse`` subcommand."""
     p = sub.add_parser("pulse", help="crash metrics of a measured pulse", description=__doc__)
-    p.add_argument("file", help="CSV file, ISO-MME test folder (or its .mme/.NNN file) or NHTSA X-Y file")
+    p.add_argument("file", help="CSV file, ISO-MME test folder or .zip (or its .mme/.NNN file) or NHTSA X-Y file")
     p.add_argument("--out", required=True, help="output directory (created)")
-    p.add_argument("--cfc", default="180",
-                   help=f"SAE J211-1 channel frequency class, one of {', '.join(map(str, CFC_CLASSES))}, "
-                        "or 'none' (default 180)")
-    p.add_argument("--v0", type=float, metavar="M_S", help="impact speed in m/s (default: from the file)")
-    p.add_argument("--mass", type=float, metavar="KG", help="vehicle mass in kg (default: from the file)")
-    p.add_argument("--channel", metavar="CODE", help="ISO-MME channel code (? matches any character)")
-    p.add_argument("--unit", help=f"unit of an X-Y file: {', '.join(UNIT_NAMES)}")
+    add_pulse_options(p, v0_help="impact speed in m/s (default: from the file)",
+                      mass_help="vehicle mass in kg (default: from the file)")
     p.add_argument("--t0", type=float, metavar="S",
                    help="file time of first contact in s (default: the file's t = 0)")
     p.set_defaults(func=run)
 
 
-def _cfc(text: str) -> int | None:
-    """--cfc value -> class number, or None for unfiltered."""
+def _cfc(text: str) -> int | str | None:
+    """--cfc value -> class number, None for unfiltered, or AUTO."""
+    if str(text).strip().lower() == AUTO:
+        return AUTO
     if str(text).strip().lower() in ("none", "0", "off"):
         return None
     try:
@@ -47,6 +68,19 @@ def _cfc(text: str) -> int | None:
     if value not in CFC_CLASSES:
         raise InputError("--cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} or none, got {text!r}")
     return value
+
+
+def processing_info(pulse, processed, metrics, mass_given: bool) -> dict:
+    """The content of processing.json: the rules applied, with what they found."""
+    return {"source": pulse.describe(), "format": pulse.fmt, "channel": pulse.channel,
+            "quantity": pulse.quantity, "unit": pulse.unit, "sample_rate_hz": 1.0 / pulse.dt,
+            "cfc": processed.cfc, "cfc_applied": processed.cfc_applied,
+            "cfc_source": ("none" if processed.cfc is None else
+                           "applied here" if processed.cfc_applied else "the channel came filtered"),
+            "filter_class": processed.filter_class, "t0_file_s": processed.t0_file, "offset_si": processed.offset,
+            "offset_samples": processed.offset_samples, "v0_source": processed.v0_source,
+            "mass_source": "argument" if mass_given else ("file" if pulse.mass is not None else None),
+            **metrics.details()}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,18 +94,15 @@ def run(args: argparse.Namespace) -> int:
     if mass is not None and mass <= 0:
         raise InputError("--mass", f"must be > 0, got {mass:g}")
     t0 = None if args.t0 is None else check_finite("--t0", args.t0)
-    pulse = read_pulse(args.file, channel=args.channel, unit=args.unit)
+    pulse = read_args_pulse(args, args.file)
     processed = process(pulse, cfc=cfc, v0=v0, t0=t0)
     metrics = metrics_of(processed, mass=mass)
-    info = {"source": pulse.describe(), "format": pulse.fmt, "channel": pulse.channel,
-            "quantity": pulse.quantity, "unit": pulse.unit, "sample_rate_hz": 1.0 / pulse.dt,
-            "cfc": cfc, "t0_file_s": processed.t0_file, "offset_si": processed.offset,
-            "offset_samples": processed.offset_samples, "v0_source": processed.v0_source,
-            "mass_source": "argument" if mass is not None else ("file" if pulse.mass is not None else None),
-            **metrics.details()}
+    info = processing_info(pulse, processed, metrics, mass is not None)
     title = Path(args.file).name
     files = {"metrics.json": json_bytes(metrics.as_dict()), "processing.json": json_bytes(info),
              "pulse.png": figure_bytes(pulse_figure(processed, metrics, title=title)),
              "force_crush.png": figure_bytes(force_crush_figure(processed, metrics, title=title))}
     write_outputs(out, files)
+    for line in metrics.warnings():
+        print(f"fraccrash: warning: {line}", file=sys.stderr)
     return 0

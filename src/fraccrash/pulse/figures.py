@@ -32,10 +32,10 @@ def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     fig = Figure(figsize=(7.5, 8.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     tms = p.t * 1e3
-    if p.quantity == "acceleration" and p.cfc is not None:
+    if p.quantity == "acceleration" and p.cfc_applied:
         axes[0].plot(tms, p.raw / G0, color="0.7", lw=0.7, label="unfiltered")
-    axes[0].plot(tms, p.a / G0, color="tab:red", lw=1.2,
-                 label=f"CFC {p.cfc}" if p.cfc is not None else "unfiltered")
+    label = "unfiltered" if p.cfc is None else f"CFC {p.cfc}" + ("" if p.cfc_applied else " (as delivered)")
+    axes[0].plot(tms, p.a / G0, color="tab:red", lw=1.2, label=label)
     axes[0].set_ylabel("acceleration [g]")
     axes[0].axhline(0, color="gray", lw=0.5)
     axes[1].plot(tms, p.v, color="tab:orange")

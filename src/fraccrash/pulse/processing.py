@@ -36,6 +36,11 @@ Rules, applied in this order by :func:`process` (all times in s, accelerations i
    central differences); a displacement channel is filtered, zeroed at T0 and used as C.
 
 v0 is taken from the argument, else from the file's metadata, else (velocity channels) from v(T0).
+
+**Already filtered channels.** A channel that carries a CFC class already (ISO-MME filter class A, B, C,
+D = CFC 1000, 600, 180, 60, or a stated channel frequency class) is never filtered again: by default its
+own class is used as it is, and asking for another class (or for unfiltered data) is an error. For data
+as measured (filter class 0 or P, CSV and X-Y files) the default class is :data:`DEFAULT_CFC`.
 """
 
 from __future__ import annotations
@@ -50,6 +55,11 @@ from .readers import Pulse
 
 CFC_CLASSES = (60, 180, 600, 1000)
 """The SAE J211-1 / ISO 6487 channel frequency classes."""
+DEFAULT_CFC = 180
+"""The class applied to data as measured when none is asked for (SAE J211 for vehicle structure
+accelerations that are integrated)."""
+AUTO = "auto"
+"""``cfc=AUTO``: :data:`DEFAULT_CFC` for data as measured, a filtered channel's own class otherwise."""
 
 J211_DESIGN_FACTOR = 2.0775
 """fd / CFC: the single-pass -3 dB (design) frequency of SAE J211-1 Appendix C (ISO 6487 uses 1.25 * 5/3)."""
@@ -152,7 +162,7 @@ class ProcessedPulse:
     v0_source: str
     """Where v0 came from: ``argument``, ``file`` or ``channel``."""
     cfc: int | None
-    """CFC class applied, or None for unfiltered data."""
+    """CFC class of the data used, or None for unfiltered data."""
     t0_file: float
     """File time taken as first contact, s."""
     offset: float
@@ -163,6 +173,10 @@ class ProcessedPulse:
     """Vehicle mass from the file's metadata, kg, when it gave one."""
     source: str
     """Where the data came from (file path, channel) for reports."""
+    cfc_applied: bool = False
+    """Whether the CFC filter was applied here (False: unfiltered, or the channel came filtered)."""
+    filter_class: str | None = None
+    """The channel's ISO-MME filter class, when the file gives one."""
 
     def after_contact(self) -> slice:
         """The slice of the arrays from first contact on."""
@@ -176,11 +190,32 @@ def _finite_positive(name: str, value: float) -> float:
     return value
 
 
-def process(pulse: Pulse, *, cfc: int | None = 180, v0: float | None = None,
-            t0: float | None = None) -> ProcessedPulse:
-    """Apply the module's rules to a read pulse; ``cfc=None`` leaves the data unfiltered."""
-    if cfc is not None and int(cfc) not in CFC_CLASSES:
+def resolve_cfc(pulse: Pulse, cfc: int | str | None) -> tuple[int | None, bool]:
+    """(class of the data used, whether to filter here) for a requested ``cfc`` (a class, None for
+    unfiltered, or :data:`AUTO`); InputError when a filtered channel is asked for anything else."""
+    if isinstance(cfc, str) and cfc == AUTO:
+        if pulse.filtered_cfc is not None:
+            return int(pulse.filtered_cfc), False
+        cfc = DEFAULT_CFC
+    if cfc is not None and (isinstance(cfc, bool) or not isinstance(cfc, (int, np.integer))
+                            or int(cfc) not in CFC_CLASSES):
         raise InputError("--cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} (or none), got {cfc}")
+    if pulse.filtered_cfc is not None:
+        have = int(pulse.filtered_cfc)
+        if cfc is None or int(cfc) != have:
+            cls = f" (filter class {pulse.filter_class})" if pulse.filter_class else ""
+            asked = "unfiltered data" if cfc is None else f"CFC {int(cfc)}"
+            raise InputError("--cfc", f"{pulse.describe()} is already filtered at CFC {have}{cls} and is never "
+                             f"filtered again: {asked} cannot be had from it; use --cfc {have} or leave --cfc out")
+        return have, False
+    return (None, False) if cfc is None else (int(cfc), True)
+
+
+def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = None,
+            t0: float | None = None) -> ProcessedPulse:
+    """Apply the module's rules to a read pulse; ``cfc=None`` leaves the data unfiltered, ``AUTO`` (the
+    default) takes :data:`DEFAULT_CFC` or a filtered channel's own class."""
+    cfc, apply = resolve_cfc(pulse, cfc)
     t = np.asarray(pulse.t, dtype=float)
     x = np.asarray(pulse.values, dtype=float)
     dt = pulse.dt
@@ -222,7 +257,7 @@ def process(pulse: Pulse, *, cfc: int | None = 180, v0: float | None = None,
         raw = x - x[i0]
 
     # 3. CFC filter over the whole record
-    y = raw if cfc is None else cfc_filter(raw, dt, int(cfc))
+    y = cfc_filter(raw, dt, int(cfc)) if apply else raw
 
     # 4. integration, from the start of the pre-impact window (or T0)
     istart = int(np.argmax(pre)) if pre.any() else i0
@@ -270,4 +305,5 @@ def process(pulse: Pulse, *, cfc: int | None = 180, v0: float | None = None,
                           quantity=pulse.quantity, i0=j0, dt=dt, v0=float(v0), v0_source=v0_source,
                           cfc=None if cfc is None else int(cfc), t0_file=float(t0),
                           offset=offset, offset_samples=int(pre.sum()) if pulse.quantity == "acceleration" else 0,
-                          mass=pulse.mass, source=pulse.describe())
+                          mass=pulse.mass, source=pulse.describe(), cfc_applied=apply,
+                          filter_class=getattr(pulse, "filter_class", None))
