@@ -6,6 +6,8 @@ chosen and no global state is touched.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -83,4 +85,103 @@ def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     extra = "" if m.energy_absorbed_j is None else f", E = {m.energy_absorbed_j / 1e3:.1f} kJ"
     esw = "n/a" if m.esw_m_s2 is None else f"{m.esw_m_s2 / G0:.1f}"
     ax.set_title(f"{title}  ESW = {esw} g{extra}".strip(), fontsize=10)
+    return fig
+
+
+_COLORS = ("tab:gray", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:blue")
+
+
+def comparison_figure(comp, title: str = ""):
+    """The fitted velocity of every candidate against the measured one, and the residuals (SI, ms from
+    first contact)."""
+    from ..identify import model_series
+
+    u = comp.units
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.6]})
+    t_ms = comp.data.t * u.time * 1e3
+    ax.plot(t_ms, comp.data.x * u.v0, "o", color="black", ms=3, label="measured", zorder=5)
+    tt = np.linspace(0.0, float(comp.data.t[-1]), 400)
+    best = comp.best.name
+    for f, color in zip(comp.fits, _COLORS):
+        r = f.result
+        y, _ = model_series(r.model, tt, "velocity", scheme=r.scheme, dt=r.dt)
+        lw = 2.2 if f.name == best else 1.1
+        ax.plot(tt * u.time * 1e3, y * u.v0, color=color, lw=lw,
+                label=f"{f.name}: RMSE {f.rmse_si:.3f} m/s, AICc {r.aicc:.1f}")
+        axr.plot(t_ms, (r.x_fit - r.x_data) * u.v0, color=color, lw=lw)
+    ax.axhline(0, color="gray", lw=0.5)
+    ax.set_ylabel("vehicle velocity [m/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=7.5)
+    axr.axhline(0, color="gray", lw=0.6)
+    axr.set_ylabel("fit - measured [m/s]")
+    axr.set_xlabel("time since first contact [ms]")
+    axr.grid(alpha=0.3)
+    fig.suptitle(title or f"Model comparison on the same {len(comp.data)} velocity points "
+                 f"({comp.spacing_s * 1e3:g} ms apart); thick: smallest AICc", fontsize=10)
+    return fig
+
+
+def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass: float, title: str = ""):
+    """Measured contact force -m a against crush (first contact to separation) with the best fit's and the
+    best one-rod fit's."""
+    from .comparison import model_force_crush
+
+    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
+    ax = fig.subplots()
+    s = p.after_contact()
+    t, a, c = p.t[s], p.a[s], p.crush[s]
+    end = comp.window_s[1]
+    keep = t <= end + 0.5 * p.dt
+    ax.plot(c[keep], -mass * a[keep] / 1e3, color="black", lw=1.0, label=f"measured (CFC {p.cfc})"
+            if p.cfc is not None else "measured (unfiltered)")
+    one = min((f for f in comp.fits if f.rods == 1), key=lambda f: f.result.aicc)
+    for f, color in ((comp.best, "tab:blue"), (one, "tab:orange")):
+        curves = model_force_crush(f.result.model, comp.units, end)
+        ax.plot(curves["crush_m"], curves["force_n"] / 1e3, color=color, lw=1.8,
+                label=f"{f.name} (RMSE {f.rmse_si:.3f} m/s)")
+    ax.axhline(0, color="gray", lw=0.5)
+    ax.set_xlabel("dynamic crush [m]")
+    ax.set_ylabel("contact force -m a [kN]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title or f"Force-crush, first contact to separation ({end * 1e3:.1f} ms), m = {mass:g} kg",
+                 fontsize=10)
+    return fig
+
+
+def fit_figure_si(result, start=None, title: str = ""):
+    """A fit of SI data in SI: data, fitted curve (and the starting model's) and residuals against the data's
+    own time axis from first contact (ms); velocity in m/s, displacement in m, acceleration in g."""
+    from ..identify import model_series
+
+    u = result.data_units
+    q = result.quantity
+    scale, unit = {"displacement": (u.length, "m"), "velocity": (u.v0, "m/s"),
+                   "acceleration": (u.acceleration / G0, "g")}[q]
+    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
+    tt = np.linspace(0.0, float(result.t.max()), 400)
+    t_ms = tt * u.time * 1e3
+    if start is not None:
+        ys, _ = model_series(start, tt, q, scheme=result.scheme, dt=result.dt)
+        ax.plot(t_ms, ys * scale, color="gray", ls="--", lw=1, label="start (model file)")
+    yf, _ = model_series(result.model, tt, q, scheme=result.scheme, dt=result.dt)
+    ax.plot(t_ms, yf * scale, color="tab:blue", label="fit")
+    marker = "o" if result.t.size <= 200 else "."
+    td = result.t * u.time * 1e3
+    ax.plot(td, result.x_data * scale, marker, color="black", ms=4 if marker == "o" else 2, label="data")
+    ax.set_ylabel(f"{q} [{unit}]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    res = (result.x_fit - result.x_data) * scale
+    axr.axhline(0, color="gray", lw=0.6)
+    axr.plot(td, res, marker, color="tab:red", ms=3 if marker == "o" else 2)
+    axr.set_ylabel(f"fit - data [{unit}]")
+    axr.set_xlabel("time since first contact [ms]")
+    axr.grid(alpha=0.3)
+    rmse = math.sqrt(result.sse / result.n) * scale
+    fig.suptitle(f"{title}  RMSE = {rmse:.4g} {unit}, NRMSE = {100 * result.nrmse:.2f}% (RMSE / data range), "
+                 f"scheme {result.scheme}".strip(), fontsize=9)
     return fig

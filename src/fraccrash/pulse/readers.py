@@ -488,7 +488,8 @@ def _values(lines: list[str], start: int, where: str, source: str) -> np.ndarray
     return np.array(values, dtype=float)
 
 
-def channel_filter_class(code: str | None, head: dict[str, str], where: str, source: str) -> tuple[str | None, int | None]:
+def channel_filter_class(code: str | None, head: dict[str, str], where: str,
+                         source: str) -> tuple[str | None, int | None]:
     """(filter class letter, CFC the data already carry or None) from the channel code and header."""
     letter = code[15] if code and len(code) == 16 else None
     cfc = FILTER_CLASSES.get(letter) if letter else None

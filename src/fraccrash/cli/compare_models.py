@@ -1,0 +1,116 @@
+"""``fraccrash compare-models --data PULSE --out DIR``: which rod law does a crash test support?
+
+Reads and processes the pulse as ``fraccrash pulse`` does, then fits one rod and two rods with the
+Kelvin-Voigt, standard Zener and fractional Zener laws (each with the dry friction mu) to the same
+velocity points, from first contact to separation, and compares them by RMSE and AICc
+(:mod:`fraccrash.pulse.comparison`). Writes comparison.json (table, fitted parameters in SI, warnings),
+comparison.csv (the table), fits.png (velocity and residuals), force_crush.png (the best fit's
+force-crush curve against the measured one) and fitted-<model>.toml per candidate. A progress line per
+fit goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from ..errors import InputError
+from ..rheology import check_finite
+from ._output import check_out_dir, csv_bytes, figure_bytes, json_bytes, write_outputs
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``compare-models`` subcommand."""
+    from .pulse import add_pulse_options
+
+    p = sub.add_parser("compare-models", help="fit 1 and 2 rods, KV / Zener / fractional Zener, to a pulse",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", required=True, help="crash-test pulse (CSV, ISO-MME folder/.zip/.mme/.NNN, X-Y file)")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    add_pulse_options(p, v0_help="impact speed in m/s (default: from the file)",
+                      mass_help="vehicle mass in kg (default: from the file; needed for the forces)")
+    p.add_argument("--starts", type=int, default=8, help="multi-start points per fit (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the multi-start points (default 0)")
+    p.add_argument("--spacing-ms", type=float, default=1.0, help="spacing of the fitted points, ms (default 1)")
+    p.set_defaults(func=run)
+
+
+def _slug(name: str) -> str:
+    return name.replace(",", "").replace(" ", "-").lower()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check everything, fit the six models, then write every output at once."""
+    from ..modelfile import dump_model
+    from ..pulse import metrics_of, process
+    from ..pulse.comparison import compare_models
+    from ..pulse.figures import comparison_figure, force_crush_comparison_figure
+    from ..pulse.fitdata import fit_units
+    from ..units import SIUnits
+    from .pulse import _cfc, read_args_pulse
+
+    out = check_out_dir(args.out)
+    cfc = _cfc(args.cfc)
+    v0 = None if args.v0 is None else check_finite("--v0", args.v0)
+    mass = None if args.mass is None else check_finite("--mass", args.mass)
+    if v0 is not None and v0 <= 0:
+        raise InputError("--v0", f"must be > 0, got {v0:g}")
+    if mass is not None and mass <= 0:
+        raise InputError("--mass", f"must be > 0, got {mass:g}")
+    if args.starts < 1:
+        raise InputError("--starts", f"must be >= 1, got {args.starts}")
+    spacing = check_finite("--spacing-ms", args.spacing_ms)
+    if spacing <= 0:
+        raise InputError("--spacing-ms", f"must be > 0, got {spacing:g}")
+    pulse = read_args_pulse(args, args.data)
+    if pulse.quantity != "acceleration":
+        raise InputError("--data", f"compare-models needs an acceleration channel (the force is -m a), got "
+                         f"{pulse.quantity}", pulse.describe())
+    processed = process(pulse, cfc=cfc, v0=v0)
+    m = mass if mass is not None else processed.mass
+    if m is None:
+        raise InputError("--mass", "the vehicle mass is unknown: the file gives none, pass --mass KG")
+    metrics = metrics_of(processed, mass=m)
+    if spacing * 1e-3 < processed.dt * (1 - 1e-9):
+        raise InputError("--spacing-ms", f"must be at least the sample period {processed.dt * 1e3:g} ms")
+    units = fit_units(processed, None, m)
+    assert isinstance(units, SIUnits)
+
+    def on_fit(i, total, name, r, sec):
+        rmse = np.sqrt(r.sse / r.n) * units.v0
+        print(f"fit {i}/{total} {name}: RMSE {rmse:.4f} m/s, AICc {r.aicc:.1f}, k = {len(r.free)} ({sec:.1f} s)",
+              file=sys.stderr, flush=True)
+
+    comp = compare_models(processed, metrics, units, spacing_s=spacing * 1e-3, starts=args.starts, seed=args.seed,
+                          on_fit=on_fit)
+    table = comp.table()
+    doc = {"data": pulse.describe(), "cfc": processed.cfc, "v0_m_s": processed.v0, "mass_kg": m,
+           "window_s": list(comp.window_s), "spacing_s": comp.spacing_s, "n": len(comp.data),
+           "quantity": "velocity", "best": comp.best.name,
+           "aicc_definition": "n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), SSE of the dimensionless velocity residuals",
+           "models": [{**row, "params": dict(f.result.params), "si_params": f.result.as_dict()["si"]["params"]}
+                      for row, f in zip(table, comp.fits)],
+           "metrics": metrics.as_dict()}
+    cols = {"model": np.array([r["model"] for r in table], dtype=object),
+            "k": np.array([r["k"] for r in table]), "n": np.array([r["n"] for r in table]),
+            "rmse_m_s": np.array([r["rmse_m_s"] for r in table]), "aicc": np.array([r["aicc"] for r in table]),
+            "delta_aicc": np.array([r["delta_aicc"] for r in table]), "mu": np.array([r["mu"] for r in table])}
+    files = {"comparison.json": json_bytes(doc), "comparison.csv": csv_bytes(cols),
+             "fits.png": figure_bytes(comparison_figure(comp)),
+             "force_crush.png": figure_bytes(force_crush_comparison_figure(comp, processed, metrics, m))}
+    for f in comp.fits:
+        header = (f"# fitted by `fraccrash compare-models` on {pulse.describe()}: {f.name}\n"
+                  f"# RMSE {f.rmse_si:.6g} m/s, AICc {f.result.aicc:.6g}; dimensionless, v0 = {units.v0:g} m/s, "
+                  f"g = {units.g:g} m/s^2, m = {units.mass:g} kg\n")
+        files[f"fitted-{_slug(f.name)}.toml"] = (header + dump_model(f.result.model)).encode()
+    write_outputs(out, files)
+    width = max(len(r["model"]) for r in table)
+    print(f"{'model':<{width}}  {'k':>2}  {'RMSE m/s':>9}  {'AICc':>8}  {'dAICc':>7}  {'mu':>6}")
+    for r in table:
+        print(f"{r['model']:<{width}}  {r['k']:>2}  {r['rmse_m_s']:>9.4f}  {r['aicc']:>8.1f}  {r['delta_aicc']:>7.1f}  "
+              f"{r['mu']:>6.3g}")
+    for line in metrics.warnings():
+        print(f"fraccrash: warning: {line}", file=sys.stderr)
+    return 0
