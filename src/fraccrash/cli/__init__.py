@@ -13,12 +13,13 @@ import sys
 from ..errors import InputError
 from . import atlas as _atlas
 from . import compare as _compare
+from . import compare_models as _compare_models
 from . import pulse as _pulse
 from . import fit as _fit
 from . import reproduce as _reproduce
 from . import simulate as _simulate
 
-COMMANDS = [_simulate, _compare, _atlas, _pulse, _fit, _reproduce]
+COMMANDS = [_simulate, _compare, _atlas, _pulse, _fit, _compare_models, _reproduce]
 """Subcommand modules, in help order."""
 
 
