@@ -151,7 +151,11 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
 
 
 def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
-    """Data, fitted curve (and the starting model's), and the residuals."""
+    """Data, fitted curve (and the starting model's), and the residuals; in SI for SI data."""
+    if result.data_units is not None:
+        from ..pulse.figures import fit_figure_si
+
+        return fit_figure_si(result, start=start, title=title)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -227,10 +231,17 @@ def run(args: argparse.Namespace) -> int:
              "fit.png": figure_bytes(fit_figure(result, start=model, title=model.name))}
     write_outputs(out, files)
     width = max(len(n) for n in result.free)
+    si = doc.get("si")
     for name in result.free:
         se = result.stderr[name]
         se_s = f"± {se:.3g}" if math.isfinite(se) else "± n/a"
-        print(f"{name:<{width}}  {result.params[name]:.6g}  {se_s}")
+        line = f"{name:<{width}}  {result.params[name]:.6g}  {se_s}"
+        if si is not None:  # SI data: the SI value beside the dimensionless one
+            si_name = si["free"][result.free.index(name)]
+            line += f"   ({si_name} = {si['params'][si_name]:.6g})"
+        print(line)
+    if si is not None:
+        print(f"RMSE {si['rmse']:.6g} {si['unit']} (SI)")
     print(f"SSE {result.sse:.6g}   NRMSE {100 * result.nrmse:.3g}% (RMSE / data range)   AIC {result.aic:.2f}   "
           f"nfev {result.nfev}")
     for w in result.warnings:
