@@ -237,3 +237,43 @@ def parse_csv(text: str, source: str = "data", units: SIUnits | None = None, min
 
 __all__ = ["QUANTITIES", "Dataset", "PAPER_G", "PAPER_TABLES", "PAPER_UNITS", "PAPER_V0", "load_csv", "paper_data",
            "paper_file", "parse_csv"]
+
+
+# -- example crash tests -------------------------------------------------------------------------------
+
+EXAMPLE_TESTS = ("nhtsa-7504",)
+"""Real crash tests shipped as package data (see each folder's README.md for its provenance)."""
+
+
+def example_path(name: str = "nhtsa-7504", file: str = "pulse.csv") -> Path:
+    """The path of a file of a shipped crash test: ``pulse.csv``, ``test.meta`` or ``README.md``."""
+    if name not in EXAMPLE_TESTS:
+        raise InputError("example", f"unknown example test {name!r} (one of {', '.join(EXAMPLE_TESTS)})")
+    if file not in ("pulse.csv", "test.meta", "README.md"):
+        raise InputError("example", f"unknown file {file!r} (pulse.csv, test.meta or README.md)")
+    return Path(str(resources.files(__name__).joinpath(name.replace("-", "_"), file)))
+
+
+def example_meta(name: str = "nhtsa-7504") -> dict[str, str]:
+    """The ``key = value`` lines of a shipped test's ``test.meta``."""
+    out = {}
+    for line in example_path(name, "test.meta").read_text(encoding="utf-8").splitlines():
+        key, sep, value = line.partition("=")
+        if sep:
+            out[key.strip()] = value.strip()
+    return out
+
+
+def nhtsa_7504():
+    """NHTSA test 7504 as a :class:`~fraccrash.pulse.readers.Pulse`: the right rear seat crossmember X
+    acceleration in m/s^2, with the impact speed (56.2 km/h) and the test mass (1,330 kg) of its
+    test.meta."""
+    import dataclasses
+
+    from ..pulse.readers import read_pulse
+
+    meta = example_meta("nhtsa-7504")
+    p = read_pulse(example_path("nhtsa-7504"), time_column="t_s", time_unit="s", value_column="accel_mps2",
+                   unit="m/s^2")
+    return dataclasses.replace(p, v0=float(meta["speed_kmh"]) / 3.6, mass=float(meta["mass_kg"]),
+                               channel="10FORARIRE00ACXP (accel_mps2)", metadata={**p.metadata, **meta})
