@@ -12,8 +12,9 @@ v(t) = v0 + integral of a, and the dynamic crush C(t) = integral of v from first
   velocity v (of the class the metrics use) in [t_m, t_60 + 10 ms] (:data:`SEPARATION_WINDOW_S`: the
   low-passed crossing may lead or lag the end of the force by a few ms). v integrates a, so ringing at
   frequency f and amplitude A moves the minimum by at most about A / (2 pi f); on NHTSA test 7504 v_r
-  ranges from 1.045 m/s (CFC 60) to 1.077 m/s (unfiltered). A record that ends before t_60, or whose
-  smallest velocity is its last sample, has not separated: the rebound metrics are then null.
+  ranges from 1.045 m/s (CFC 60) to 1.077 m/s (unfiltered). A record that ends before t_60 + 10 ms (the
+  filter's end padding can fake a crossing near the end), or whose smallest velocity is its last sample,
+  has not separated: the rebound metrics are then null.
 * **Rebound velocity** v_r = max(0, -v(t_s)): the vehicle's largest rearward speed after maximum crush
   (m/s, positive away from the barrier).
 * **Coefficient of restitution** e = v_r / v0: the rebound velocity over the impact velocity.
@@ -165,6 +166,11 @@ def separation(t: np.ndarray, v: np.ndarray, a_sep: np.ndarray, i_max: int,
                             f"negative at its end (t = {t[-1]:.4g} s)")
     k = i_max + 1 + int(after[0])
     t60 = float(t[k])
+    if t60 + window > t[-1] + 1e-9 * window:
+        # the end of the record is within reach of the filter's end padding and of the search window
+        return None, t60, (f"the record ends before separation can be confirmed: the CFC {SEPARATION_CFC} "
+                           f"acceleration returns to >= 0 only {1e3 * (t[-1] - t60):.3g} ms before its end (at "
+                           f"t = {t60:.4g} s), and {1e3 * window:g} ms of record after that are needed")
     end = int(np.searchsorted(t, t60 + window, side="right"))
     j = i_max + int(np.argmin(v[i_max:end]))
     if j == t.size - 1:

@@ -1,0 +1,136 @@
+"""Metrics that survive real noise, and nulls where the record cannot support a metric (issue 10, item 1).
+
+References that do not share our separation rule: the closed-form Kelvin impact (rebound velocity
+-v(t_s) = e v0) under added ringing, and, on NHTSA 7504, the vehicle's largest rearward speed after the
+maximum crush taken directly from the integrated velocity (the quantity the issue defines).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from fraccrash.cli import main
+from fraccrash.data import example_path, nhtsa_7504
+from fraccrash.pulse import Pulse, metrics_of, process
+
+CLASSES = [None, 1000, 600, 180, 60]
+
+
+@pytest.fixture(scope="module")
+def nhtsa():
+    return nhtsa_7504()
+
+
+@pytest.mark.parametrize("cfc", CLASSES)
+def test_rebound_of_nhtsa_7504_is_the_largest_rearward_speed_at_every_class(nhtsa, cfc):
+    """The issue's figures: the vehicle reaches 1.08 m/s rearward (e = 0.069, dv = 16.69 m/s); the old
+    first-a >= 0 rule gave 0.026 m/s unfiltered and e = 0.010 at CFC 600."""
+    pp = process(nhtsa, cfc=cfc)
+    m = metrics_of(pp)
+    s = pp.after_contact()
+    v, c = pp.v[s], pp.crush[s]
+    direct = -float(np.min(v[int(np.argmax(c)):]))
+    assert m.separated
+    assert m.rebound_velocity_m_s == pytest.approx(direct, abs=1e-12)
+    assert 1.03 <= m.rebound_velocity_m_s <= 1.09
+    assert m.restitution == pytest.approx(0.069, abs=0.003)
+    assert m.delta_v_m_s == pytest.approx(nhtsa.v0 + m.rebound_velocity_m_s, abs=1e-12)
+    assert 0.074 <= m.separation_time_s <= 0.079
+    assert m.unsupported == {}
+
+
+def test_separation_is_found_the_same_at_every_class(nhtsa):
+    ts = [metrics_of(process(nhtsa, cfc=c)).separation_detect_time_s for c in CLASSES]
+    assert max(ts) - min(ts) <= 1e-12   # one detector (CFC 60 of the raw channel) whatever the class
+
+
+def _kelvin(t, m=1200.0, k=9e5, zeta=0.3, v0=15.0):
+    wn = math.sqrt(k / m)
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    s = zeta * wn
+    psi = math.acos(zeta)
+    t_sep = 2 * psi / wd
+    tau = np.clip(t, 0, t_sep)
+    a = v0 / wd * np.exp(-s * tau) * ((s ** 2 - wd ** 2) * np.sin(wd * tau) - 2 * s * wd * np.cos(wd * tau))
+    e = math.exp(-2 * zeta * psi / math.sqrt(1 - zeta ** 2))
+    return np.where((t < 0) | (t >= t_sep), 0.0, a), e, t_sep
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_rebound_of_a_ringing_kelvin_pulse_at_every_class(seed):
+    """A Kelvin impact plus ringing around the separation (frequency 500-1500 Hz, amplitude 100-300 m/s^2,
+    the size seen on real tests): v_r within the ringing's velocity amplitude A / (2 pi f) of e v0."""
+    rng = np.random.default_rng(100 + seed)
+    fs = 10_000.0
+    t = np.arange(-200, 2500) / fs
+    a, e, t_sep = _kelvin(t)
+    f, amp = rng.uniform(500, 1500), rng.uniform(100, 300)
+    ring = amp * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi)) * np.exp(-((t - t_sep) / 0.02) ** 2)
+    pulse = Pulse(t=t, values=a + ring, quantity="acceleration", dt=1 / fs, unit="m/s^2", fmt="test",
+                  path="<ringing kelvin>", v0=15.0, mass=1200.0)
+    for cfc in CLASSES:
+        m = metrics_of(process(pulse, cfc=cfc))
+        assert m.separated, cfc
+        assert m.rebound_velocity_m_s == pytest.approx(e * 15.0, abs=1.2 * amp / (2 * np.pi * f) + 0.01), cfc
+
+
+def _pulse(t, a, v0=15.6, mass=1330.0):
+    return Pulse(t=t, values=a, quantity="acceleration", dt=float(t[1] - t[0]), unit="m/s^2", fmt="test",
+                 path="<test>", v0=v0, mass=mass)
+
+
+def test_record_cut_10_ms_after_contact_supports_no_crush_metric(nhtsa):
+    keep = nhtsa.t <= 0.010 + 1e-9
+    p = _pulse(nhtsa.t[keep], nhtsa.values[keep], nhtsa.v0, nhtsa.mass)
+    m = metrics_of(process(p, cfc=180))
+    for key in ("max_crush_m", "time_of_max_crush_s", "rebound_velocity_m_s", "restitution", "delta_v_m_s",
+                "esw_m_s", "effective_stiffness_n_m", "energy_absorbed_j", "olc_g", "asi"):
+        assert m.as_dict()[key] is None, key
+        assert key in m.unsupported
+    assert "still moving forward" in m.unsupported["max_crush_m"]
+    assert m.esw_m_s2 is None and not m.separated
+
+
+def test_all_zero_pulse_has_no_crush():
+    t = np.arange(-100, 3000) / 10_000.0
+    m = metrics_of(process(_pulse(t, np.zeros_like(t)), cfc=180))
+    assert m.max_crush_m is None and "zero throughout" in m.unsupported["max_crush_m"]
+    assert m.olc_g is None   # the occupant never moves relative to the car
+
+
+def test_record_ending_before_separation_keeps_the_crush_but_no_rebound(nhtsa):
+    keep = nhtsa.t <= 0.068
+    p = _pulse(nhtsa.t[keep], nhtsa.values[keep], nhtsa.v0, nhtsa.mass)
+    m = metrics_of(process(p, cfc=180))
+    full = metrics_of(process(nhtsa, cfc=180))
+    assert m.max_crush_m == pytest.approx(full.max_crush_m, rel=1e-3)
+    assert m.rebound_velocity_m_s is None and m.delta_v_m_s is None and m.energy_absorbed_j is None
+    assert "before separation" in m.unsupported["rebound_velocity_m_s"]
+    assert m.olc_g == pytest.approx(full.olc_g, rel=1e-3)   # its end points lie inside the record
+
+
+def test_cli_reports_null_metrics_with_reasons(tmp_path, capsys, nhtsa):
+    keep = nhtsa.t <= 0.010 + 1e-9
+    f = tmp_path / "cut.csv"
+    f.write_text("t_s,accel_mps2\n" + "".join(f"{t:.6f},{a:.6f}\n" for t, a in zip(nhtsa.t[keep],
+                                                                                 nhtsa.values[keep])))
+    out = tmp_path / "out"
+    code = main(["pulse", str(f), "--out", str(out), "--time-column", "t_s", "--time-unit", "s",
+                 "--value-column", "accel_mps2", "--unit", "m/s^2", "--v0", "15.611", "--mass", "1330"])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert "warning: max_crush_m is null: the vehicle is still moving forward" in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["max_crush_m"] is None and metrics["energy_absorbed_j"] is None
+    info = json.loads((out / "processing.json").read_text())
+    assert set(info["null_metrics"]) >= {"max_crush_m", "rebound_velocity_m_s", "olc_g"}
+    assert (out / "pulse.png").exists() and (out / "force_crush.png").exists()
+
+
+def test_shipped_example_is_the_delivered_file():
+    assert example_path().read_text().splitlines()[0] == "t_s,accel_mps2"
+    assert len(example_path().read_text().splitlines()) == 3201
