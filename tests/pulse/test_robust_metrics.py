@@ -110,7 +110,7 @@ def test_record_ending_before_separation_keeps_the_crush_but_no_rebound(nhtsa):
     assert m.max_crush_m == pytest.approx(full.max_crush_m, rel=1e-3)
     assert m.rebound_velocity_m_s is None and m.delta_v_m_s is None and m.energy_absorbed_j is None
     assert "before separation" in m.unsupported["rebound_velocity_m_s"]
-    assert m.olc_g == pytest.approx(full.olc_g, rel=1e-3)   # its end points lie inside the record
+    assert m.olc_g is None and "235 mm" in m.unsupported["olc_g"]   # t2 = 78.5 ms lies after the cut
 
 
 def test_cli_reports_null_metrics_with_reasons(tmp_path, capsys, nhtsa):
