@@ -147,7 +147,8 @@ def test_iso_mme_ambiguous_and_missing_vehicle_channel(tmp_path):
     vals = _pulse_values()
     two = _iso(tmp_path / "two", [("10VEHCCG0000ACXA", "g", -0.02, vals, []),
                                   ("10VEHCCG0000ACXC", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="several vehicle structure longitudinal acceleration channels at the CG.*--channel"):
+    with pytest.raises(InputError,
+                       match="several vehicle structure longitudinal acceleration channels at the CG.*--channel"):
         read_pulse(two)
     none = _iso(tmp_path / "none", [("11HEAD0000H3ACXA", "g", -0.02, vals, [])])
     with pytest.raises(InputError, match="no vehicle structure longitudinal acceleration channel.*--channel"):

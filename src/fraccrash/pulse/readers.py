@@ -229,12 +229,12 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
     dup = {h for h in header if h and header.count(h) > 1}
     if dup:
         raise InputError(", ".join(sorted(dup)), "repeated column", source)
-    named = {c.strip().lower() for c in (time_column, value_column) if c is not None}
-    known_prefix = ("time_", "accel_", "velocity_", "displacement_")
+    # a column of our vocabulary's shape in an unknown unit is never guessed, unless a flag names the
+    # columns to use (then the others are not read)
+    known_prefix = (() if time_column else ("time_",)) + (() if value_column else ("accel_", "velocity_",
+                                                                                   "displacement_"))
     for h in header:
-        if h in named:
-            continue
-        if h.startswith(known_prefix) and h not in CSV_COLUMNS and h not in CSV_TIME_COLUMNS:
+        if known_prefix and h.startswith(known_prefix) and h not in CSV_COLUMNS and h not in CSV_TIME_COLUMNS:
             raise InputError(h, f"unknown unit in column name (known columns: "
                              f"{', '.join(list(CSV_TIME_COLUMNS) + list(CSV_COLUMNS))}; or name it with "
                              "--value-column/--time-column and give its unit)", source)
