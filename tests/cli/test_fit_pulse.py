@@ -119,3 +119,25 @@ def test_dimensionless_model_takes_the_scales_from_the_pulse(files, capsys):
     # the dimensionless paper model's dt grid differs from the SI file's: mu still comes back
     assert doc["params"]["friction.mu"] == pytest.approx(2.723, rel=0.02)
     assert np.isfinite(doc["sse"])
+
+
+def test_fit_on_the_delivered_nhtsa_csv_in_si(tmp_path, capsys):
+    """The real test read as delivered (t_s,accel_mps2) with the column flags; the printed table and the
+    figure in SI. Reference: the straight-line (constant deceleration) fit of the same velocity points."""
+    from fraccrash.data import example_path
+
+    out = tmp_path / "fit"
+    code = main(["fit", "--model", str(EXAMPLES / "paper-two-rod-fractional.toml"), "--data", str(example_path()),
+                 "--time-column", "t_s", "--time-unit", "s", "--value-column", "accel_mps2", "--unit", "m/s^2",
+                 "--v0", str(56.2 / 3.6), "--mass", "1330", "--on", "velocity", "--window", "0:0.076",
+                 "--free", "long.eps,short.eps,short.engage_time,friction.mu", "--starts", "2", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    doc = json.loads((out / "fit.json").read_text())
+    assert doc["si"]["unit"] == "m/s" and doc["si"]["mass_kg"] == 1330.0
+    assert "RMSE" in captured.out and "(SI)" in captured.out and "short.engage_time_s =" in captured.out
+    t = np.array(doc["residuals"]["t"]) * doc["si"]["v0_m_s"] / doc["si"]["g_m_s2"]
+    v = np.array(doc["residuals"]["x_data"]) * doc["si"]["v0_m_s"]
+    line = np.sqrt(np.mean((np.polyval(np.polyfit(t, v, 1), t) - v) ** 2))
+    assert doc["si"]["rmse"] < 0.3 * line
+    assert (out / "fit.png").stat().st_size > 10_000
