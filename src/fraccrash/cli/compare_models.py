@@ -90,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
            "window_s": list(comp.window_s), "spacing_s": comp.spacing_s, "n": len(comp.data),
            "quantity": "velocity", "best": comp.best.name,
            "aicc_definition": "n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), SSE of the dimensionless velocity residuals",
-           "models": [{**row, "params": dict(f.result.params), "si_params": f.result.as_dict()["si"]["params"]}
+           "models": [{**row, "params": dict(f.result.params), "stderr": f.result.as_dict()["stderr"],
+                       "si_params": f.result.as_dict()["si"]["params"]}
                       for row, f in zip(table, comp.fits)],
            "metrics": metrics.as_dict()}
     cols = {"model": np.array([r["model"] for r in table], dtype=object),
