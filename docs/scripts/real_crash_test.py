@@ -10,7 +10,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from fraccrash.data import nhtsa_7504

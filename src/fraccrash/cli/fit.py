@@ -5,10 +5,12 @@ Writes ``fit.json`` (values, standard errors, 95% intervals, correlations, SSE, 
 ``--data`` is a CSV file with columns ``t,x`` (dimensionless) or ``time_s,displacement_m`` (SI, needs a
 model file with ``[units]``), one of the paper's tables: ``paper:table1``, ``paper:table2``,
 ``paper:all``, or a crash-test pulse as ``fraccrash pulse`` reads it (CSV with ``accel_g``, ``accel_m_s2``
-or ``velocity_m_s`` columns or ``time_ms``, an ISO-MME test, an NHTSA X-Y file). A pulse is processed
+or ``velocity_m_s`` columns or ``time_ms``, or any columns named with ``--time-column``/``--time-unit``
+and ``--value-column``/``--unit``, an ISO-MME test or .zip, an NHTSA X-Y file). A pulse is processed
 like ``fraccrash pulse`` does (``--cfc``, ``--v0``, ``--channel``, ``--unit``) and fitted in SI on its
 displacement, velocity or acceleration (``--on``); fit.json then also gives the SSE and every parameter
-in SI. NRMSE = RMSE / (max(data) - min(data)).
+in SI, and fit.png shows it in SI (ms since first contact; m, m/s or g).
+NRMSE = RMSE / (max(data) - min(data)).
 """
 
 from __future__ import annotations

@@ -11,16 +11,21 @@ Formats (chosen by :func:`read_pulse` from the path):
   ``displacement_m``; when several are present, acceleration is used, else velocity, else
   displacement. Other columns are ignored, except that a column starting with ``time_``, ``accel_``,
   ``velocity_`` or ``displacement_`` in any other unit is an error (an unknown unit is never guessed).
-  Leading lines starting with ``#`` may carry metadata as ``# key: value``; ``v0_m_s`` and ``mass_kg``
-  are understood. Time must increase strictly and be uniform (the CFC filter needs a uniform step).
-* **ISO-MME** (a test folder, its ``.mme`` file, or one ``Channel/*.NNN`` data file): the ``.mme`` test
-  file (``Velocity test object 1`` in m/s unless a unit follows, ``Mass test object 1`` in kg), the
+  Any other header is read with ``time_column`` + ``time_unit`` (s or ms) and ``value_column`` + ``unit``
+  (``--time-column``, ``--time-unit``, ``--value-column``, ``--unit``). Leading lines starting with
+  ``#`` may carry metadata as ``# key: value``; ``v0_m_s`` and ``mass_kg`` are understood. Time must
+  increase strictly and be uniform (the CFC filter needs a uniform step). Empty or NaN values
+  (dropouts) are refused, never filled in.
+* **ISO-MME** (a test folder, its ``.zip`` archive, its ``.mme`` file, or one ``Channel/*.NNN`` data
+  file, recognised by a ``Channel code`` line anywhere in its header): the ``.mme`` test file
+  (``Velocity test object 1`` in m/s unless a unit follows, ``Mass test object 1`` in kg), the
   ``Channel/*.chn`` channel list and the ``.NNN`` data files (``key :value`` header lines, then one
-  value per line; time from ``Time of first sample`` and ``Sampling interval``). The channel is picked
-  by its 16-character ISO code: ``--channel`` (exact, ``?`` matches any character), else the vehicle's
-  longitudinal acceleration: test object 1, main location ``VEHC``, physical dimension ``AC``,
-  direction ``X`` (pattern ``1?VEHC??????ACX?``), preferring fine location ``CG`` and then the
-  unfiltered class ``0``. Anything else ambiguous is an error listing the candidates.
+  value per line; time from ``Time of first sample`` and ``Sampling interval``, or from an explicit
+  time channel named by ``Reference channel name``). The channel is picked by its 16-character ISO
+  code: ``--channel`` (exact, ``?`` matches any character), else among the vehicle's structure
+  channels (:func:`pick_vehicle_channel`). The code's filter class (A, B, C, D = CFC 1000, 600, 180,
+  60) says the data are already filtered (:attr:`Pulse.filtered_cfc`); ``0`` and ``P`` (prefilter
+  only) are data as measured. Dropouts are refused.
 * **NHTSA EV5 ASCII X-Y** (any other text file): one sample per line, time in s, a tab (or spaces),
   the value. The file carries no unit: it comes from ``unit=`` (``--unit``), else from the test's
   ``*.EV5`` header next to it (the INSTRUMENTATION row of this curve number), else it is an error.
