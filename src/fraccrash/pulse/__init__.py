@@ -1,12 +1,13 @@
 """Crash-test pulses: reading standard channel formats, SAE J211 processing, crash metrics, writing.
 
-``read_pulse`` (CSV, ISO-MME, NHTSA X-Y) -> ``process`` (time zero, zero offset, CFC filter, integration)
--> ``metrics_of`` (delta-v, crush, restitution, ESW, stiffness, energy, OLC, ASI). Simulated SI results
-give the same metrics through ``metrics_from_result`` and travel as files through the writers.
+``read_pulse`` (CSV, ISO-MME folder or .zip, NHTSA X-Y) -> ``process`` (time zero, zero offset, CFC
+filter, integration) -> ``metrics_of`` (delta-v, crush, restitution, ESW, stiffness, energy, OLC, ASI;
+null with a reason where the record cannot support them) -> :mod:`.comparison` (which rod law fits).
+Simulated SI results give the same metrics through ``metrics_from_result`` and travel as files through the writers.
 """
 
 from .metrics import METRIC_KEYS, PulseMetrics, compute_metrics, metrics_from_result, metrics_of
-from .processing import CFC_CLASSES, ProcessedPulse, cfc_filter, j211_coefficients, process
+from .processing import AUTO, CFC_CLASSES, DEFAULT_CFC, ProcessedPulse, cfc_filter, j211_coefficients, process
 from .readers import G0, Pulse, read_pulse
 from .writers import (
     iso_mme_files,
@@ -19,7 +20,9 @@ from .writers import (
 )
 
 __all__ = [
+    "AUTO",
     "CFC_CLASSES",
+    "DEFAULT_CFC",
     "G0",
     "METRIC_KEYS",
     "ProcessedPulse",
