@@ -134,3 +134,18 @@ def test_cli_reports_null_metrics_with_reasons(tmp_path, capsys, nhtsa):
 def test_shipped_example_is_the_delivered_file():
     assert example_path().read_text().splitlines()[0] == "t_s,accel_mps2"
     assert len(example_path().read_text().splitlines()) == 3201
+
+
+def test_simulated_capture_ends_the_impact_without_rebound():
+    """A run that stops at its capture event: the impact is over there, so the rebound metrics exist (no
+    rebound, e = 0 to the scheme's accuracy), not null; and delta-v is v0."""
+    import fraccrash as fc
+    from fraccrash.pulse import metrics_from_result
+
+    model = fc.load_model("examples/paper-two-rod-fractional-si.toml").with_values({"friction.mu": 8.0})
+    r = fc.simulate(model)
+    assert r.script is fc.Script.CAPTURE_APPROACH
+    m = metrics_from_result(r)
+    assert m.separated and m.restitution == pytest.approx(0.0, abs=1e-5)
+    assert m.delta_v_m_s == pytest.approx(model.units.v0, rel=1e-5)
+    assert "rebound_velocity_m_s" not in m.unsupported

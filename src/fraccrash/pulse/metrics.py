@@ -340,7 +340,8 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
         raise InputError("result", f"too short a run for metrics ({t.size} steps)")
     from ..events import Script
 
-    sep_end = getattr(result, "script", None) is Script.SEPARATION  # the run stops at its separation event
+    # a finished run stops at the end of its impact (separation or capture): the rebound is over there
+    sep_end = getattr(result, "script", Script.UNFINISHED) is not Script.UNFINISHED
     if cfc is None:
         # from the grid displacements, whatever instant the scheme's velocity array refers to; the nodes
         # need not be uniform (event-fitted schemes)
