@@ -375,6 +375,10 @@ def test_metrics_from_result_agree_with_the_written_pulse(two_rod_si, tmp_path):
         if key == "time_of_max_crush_s":   # the top is flat: the argmax may move by a sample
             assert abs(m_file.time_of_max_crush_s - value) <= 1.5 * h
             continue
+        if value is None:  # the same null for the same reason (here the ASI: the run stops 20.7 ms after
+            # separation, short of the 50 ms the averages past it need)
+            assert m_file.as_dict()[key] is None and m_file.unsupported[key] == m_direct.unsupported[key]
+            continue
         assert m_file.as_dict()[key] == pytest.approx(value, rel=1e-4), key
         assert m_mem.as_dict()[key] == pytest.approx(m_file.as_dict()[key], rel=1e-8), key
 

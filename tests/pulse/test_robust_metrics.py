@@ -149,3 +149,22 @@ def test_simulated_capture_ends_the_impact_without_rebound():
     assert m.separated and m.restitution == pytest.approx(0.0, abs=1e-5)
     assert m.delta_v_m_s == pytest.approx(model.units.v0, rel=1e-5)
     assert "rebound_velocity_m_s" not in m.unsupported
+
+
+@pytest.mark.parametrize("cfc", [None, 180])
+def test_a_truncated_record_never_invents_a_metric(nhtsa, cfc):
+    """Cut NHTSA 7504 at random instants: every metric the cut record still reports equals the full
+    record's (to the filter's end effects), every other one is null with a reason."""
+    full = metrics_of(process(nhtsa, cfc=cfc)).as_dict()
+    tol = {"max_crush_m": 2e-3, "time_of_max_crush_s": 2e-3, "rebound_velocity_m_s": 0.02, "restitution": 0.02,
+           "delta_v_m_s": 2e-3, "esw_m_s": 2e-3, "effective_stiffness_n_m": 4e-3, "energy_absorbed_j": 4e-3,
+           "olc_g": 2e-3, "asi": 2e-3}
+    rng = np.random.default_rng(7 if cfc is None else 8)
+    for t_cut in np.sort(rng.uniform(0.005, 0.2, 14)):
+        keep = nhtsa.t <= t_cut
+        m = metrics_of(process(_pulse(nhtsa.t[keep], nhtsa.values[keep], nhtsa.v0, nhtsa.mass), cfc=cfc))
+        for key, value in m.as_dict().items():
+            if value is None:
+                assert m.unsupported.get(key), (t_cut, key)
+            else:
+                assert value == pytest.approx(full[key], rel=tol[key]), (t_cut, key)

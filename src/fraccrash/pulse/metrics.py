@@ -46,8 +46,9 @@ v(t) = v0 + integral of a, and the dynamic crush C(t) = integral of v from first
 **What the record cannot support is null, never invented.** The vehicle must stop inside the record
 (v <= 1e-6 v0 at some sample after contact) for C_max, t_m, the ESW, the stiffness and everything after
 (a record cut during the crush, or an all-zero pulse, has no maximum crush); it must separate (above)
-for v_r, e, delta-v, ESW_v and the energy; the OLC needs both of its end points and the ASI one 50 ms
-window. Each null metric carries its reason in :attr:`PulseMetrics.unsupported`.
+for v_r, e, delta-v, ESW_v, the energy and the ASI (whose largest 50 ms average may lie in the part
+the record lacks: the record must go on 50 ms past separation); the OLC needs both of its end points.
+Each null metric carries its reason in :attr:`PulseMetrics.unsupported`.
 """
 
 from __future__ import annotations
@@ -272,6 +273,13 @@ def compute_metrics(t: np.ndarray, a: np.ndarray, v: np.ndarray, crush: np.ndarr
     asi = asi_x(t, v)
     if asi is None:
         why["asi"] = "the record after contact is shorter than the 50 ms ASI window"
+    elif not separated:  # the largest 50 ms average may lie in the part of the impact the record lacks
+        asi = None
+        why["asi"] = "the record ends before the impact does: the 50 ms averages over its rest are missing"
+    elif t[-1] < ts + ASI_WINDOW_S and not ends_at_separation:
+        asi = None
+        why["asi"] = (f"the record ends {1e3 * (t[-1] - ts):.3g} ms after separation: the 50 ms averages that "
+                      "overlap the end of the impact are not all inside it")
     if mass is None:
         why.pop("effective_stiffness_n_m", None)
         why.pop("energy_absorbed_j", None)
@@ -308,9 +316,10 @@ def metrics_of(p: ProcessedPulse, mass: float | None = None) -> PulseMetrics:
     base = p.raw if p.quantity == "acceleration" else p.a
     a_sep = separation_acceleration(base, p.dt)[s]
     m = compute_metrics(p.t[s], p.a[s], p.v[s], p.crush[s], p.v0, mass, a_sep=a_sep)
-    asi = asi_x(p.t, p.v)
     why = dict(m.unsupported)
-    if asi is not None:
+    asi = m.asi
+    if m.separated and p.t[-1] >= m.separation_time_s + ASI_WINDOW_S:
+        asi = asi_x(p.t, p.v)  # the windows may start before contact, where v is known too
         why.pop("asi", None)
     return PulseMetrics(**{**m.__dict__, "asi": asi, "unsupported": why})
 
