@@ -70,7 +70,7 @@ _TABLE_COLUMNS = ({"t", "x"}, {"time_s", "displacement_m"})
 def is_pulse_file(spec: str) -> bool:
     """Whether ``--data`` names a crash-test pulse rather than a t,x / time_s,displacement_m table."""
     path = Path(spec)
-    if path.is_dir() or path.suffix.lower() == ".mme" or re.fullmatch(r"\.\d{3}", path.suffix):
+    if path.is_dir() or path.suffix.lower() in (".mme", ".zip") or re.fullmatch(r"\.\d{3}", path.suffix):
         return True
     try:
         with path.open(encoding="utf-8", errors="replace") as fh:

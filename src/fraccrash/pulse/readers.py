@@ -346,8 +346,15 @@ class _Tree:
                 raise InputError("", f"not a readable .zip archive ({exc})", source) from None
             self._members = {n: orig for n, orig in zip(names, self.zip.namelist()) if not n.endswith("/")}
             self.files = sorted(self._members)
-        else:
-            self.files = sorted(str(q.relative_to(root)).replace("\\", "/") for q in root.rglob("*") if q.is_file())
+        else:  # the test's own files only: its top level and its Channel/ folder (never a deep walk)
+            files = []
+            if root.is_dir():
+                for q in root.iterdir():
+                    if q.is_file():
+                        files.append(q.name)
+                    elif q.is_dir() and q.name.lower() == "channel":
+                        files += [f"{q.name}/{c.name}" for c in q.iterdir() if c.is_file()]
+            self.files = sorted(files)
 
     def read(self, rel: str) -> str:
         if self.zip is not None:
@@ -528,10 +535,13 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
         tree = _Tree(path.parent.parent, source)
     else:
         single = path
-        tree = _Tree(path.parent.parent, source)
+        # a data file inside a test's Channel/ folder sees the test; elsewhere it stands alone
+        inside = path.parent.name.lower() == "channel"
+        tree = _Tree(path.parent.parent if inside else path.parent, source)
     mme_meta: dict[str, str] = {}
     codes: dict[str, str] = {}
-    has_mme = any(f.lower().endswith(".mme") and "/" not in f for f in tree.files) if single else True
+    has_mme = (path.parent.name.lower() == "channel" and any(f.lower().endswith(".mme") and "/" not in f
+                                                             for f in tree.files)) if single else True
     if has_mme:
         mme_rel, base, chan_files = _test_files(tree, mme_rel)
         mme_meta, _, _ = _parse_header_lines(tree.read(mme_rel).splitlines())
