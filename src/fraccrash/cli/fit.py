@@ -5,10 +5,12 @@ Writes ``fit.json`` (values, standard errors, 95% intervals, correlations, SSE, 
 ``--data`` is a CSV file with columns ``t,x`` (dimensionless) or ``time_s,displacement_m`` (SI, needs a
 model file with ``[units]``), one of the paper's tables: ``paper:table1``, ``paper:table2``,
 ``paper:all``, or a crash-test pulse as ``fraccrash pulse`` reads it (CSV with ``accel_g``, ``accel_m_s2``
-or ``velocity_m_s`` columns or ``time_ms``, an ISO-MME test, an NHTSA X-Y file). A pulse is processed
+or ``velocity_m_s`` columns or ``time_ms``, or any columns named with ``--time-column``/``--time-unit``
+and ``--value-column``/``--unit``, an ISO-MME test or .zip, an NHTSA X-Y file). A pulse is processed
 like ``fraccrash pulse`` does (``--cfc``, ``--v0``, ``--channel``, ``--unit``) and fitted in SI on its
 displacement, velocity or acceleration (``--on``); fit.json then also gives the SSE and every parameter
-in SI. NRMSE = RMSE / (max(data) - min(data)).
+in SI, and fit.png shows it in SI (ms since first contact; m, m/s or g).
+NRMSE = RMSE / (max(data) - min(data)).
 """
 
 from __future__ import annotations
@@ -50,12 +52,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/fit", help="output directory (default out/fit)")
     g = p.add_argument_group("crash-test pulses (--data is a pulse file)")
     g.add_argument("--on", choices=QUANTITIES, help="fit on this quantity (default: what the channel measures)")
-    g.add_argument("--cfc", default="180", help="SAE J211 class of the channel filter: 60, 180, 600, 1000 or none "
-                   "(default 180)")
+    g.add_argument("--cfc", default="auto", help="SAE J211 class of the channel filter: 60, 180, 600, 1000 or none "
+                   "(default 180; a channel delivered filtered keeps its own class)")
     g.add_argument("--v0", type=float, help="impact speed, m/s (default: the file's, else the model's [units])")
     g.add_argument("--mass", type=float, help="vehicle mass, kg, for stiffnesses in N/m (default: model or file)")
     g.add_argument("--channel", help="ISO-MME channel code (default: the vehicle's longitudinal acceleration)")
-    g.add_argument("--unit", help="unit of an NHTSA X-Y file (g, m/s^2, m/s, km/h, m, mm)")
+    g.add_argument("--unit", help="unit of an NHTSA X-Y file or of a CSV --value-column (g, m/s^2, m/s, km/h, m, mm)")
+    g.add_argument("--time-column", metavar="NAME", help="CSV pulse: the time column, if not time_s or time_ms")
+    g.add_argument("--time-unit", choices=("s", "ms"), help="CSV pulse: the unit of --time-column")
+    g.add_argument("--value-column", metavar="NAME", help="CSV pulse: the value column (with --unit)")
     p.set_defaults(func=run)
 
 
@@ -65,7 +70,7 @@ _TABLE_COLUMNS = ({"t", "x"}, {"time_s", "displacement_m"})
 def is_pulse_file(spec: str) -> bool:
     """Whether ``--data`` names a crash-test pulse rather than a t,x / time_s,displacement_m table."""
     path = Path(spec)
-    if path.is_dir() or path.suffix.lower() == ".mme" or re.fullmatch(r"\.\d{3}", path.suffix):
+    if path.is_dir() or path.suffix.lower() in (".mme", ".zip") or re.fullmatch(r"\.\d{3}", path.suffix):
         return True
     try:
         with path.open(encoding="utf-8", errors="replace") as fh:
@@ -80,11 +85,13 @@ def is_pulse_file(spec: str) -> bool:
 
 def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, list[str]]:
     """A pulse file as fit data, with the notes that go into fit.json's warnings."""
-    from ..pulse import process, read_pulse
+    from ..pulse import process
     from ..pulse.fitdata import dataset_from_pulse, fit_units
+    from .pulse import _cfc as pulse_cfc
+    from .pulse import read_args_pulse
 
-    cfc = None if str(args.cfc).lower() == "none" else _cfc(args.cfc)
-    pulse = read_pulse(args.data, channel=args.channel, unit=args.unit)
+    cfc = pulse_cfc(args.cfc)
+    pulse = read_args_pulse(args, args.data)
     # v0: --v0, else the file's; an acceleration channel without one takes the model's [units]
     # (velocity and displacement channels carry their own v(T0))
     if args.v0 is not None:
@@ -102,18 +109,6 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
                      "are per kg of vehicle mass.")
     on = args.on or processed.quantity
     return dataset_from_pulse(processed, on, units), notes
-
-
-def _cfc(text: str) -> int:
-    from ..pulse import CFC_CLASSES
-
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value not in CFC_CLASSES:
-        raise InputError("--cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} or none, got {text!r}")
-    return value
 
 
 def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
@@ -158,7 +153,11 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
 
 
 def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
-    """Data, fitted curve (and the starting model's), and the residuals."""
+    """Data, fitted curve (and the starting model's), and the residuals; in SI for SI data."""
+    if result.data_units is not None:
+        from ..pulse.figures import fit_figure_si
+
+        return fit_figure_si(result, start=start, title=title)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -209,7 +208,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--free", "give at least one parameter name")
     bounds = parse_bounds(args.bound)
     notes: list[str] = []
-    if not args.data.startswith("paper:") and is_pulse_file(args.data):
+    csv_flags = any(getattr(args, k, None) is not None for k in ("time_column", "time_unit", "value_column"))
+    if not args.data.startswith("paper:") and (csv_flags or is_pulse_file(args.data)):
         data, notes = read_pulse_data(args, model)
     else:
         if args.on not in (None, "displacement"):
@@ -233,10 +233,17 @@ def run(args: argparse.Namespace) -> int:
              "fit.png": figure_bytes(fit_figure(result, start=model, title=model.name))}
     write_outputs(out, files)
     width = max(len(n) for n in result.free)
+    si = doc.get("si")
     for name in result.free:
         se = result.stderr[name]
         se_s = f"± {se:.3g}" if math.isfinite(se) else "± n/a"
-        print(f"{name:<{width}}  {result.params[name]:.6g}  {se_s}")
+        line = f"{name:<{width}}  {result.params[name]:.6g}  {se_s}"
+        if si is not None:  # SI data: the SI value beside the dimensionless one
+            si_name = si["free"][result.free.index(name)]
+            line += f"   ({si_name} = {si['params'][si_name]:.6g})"
+        print(line)
+    if si is not None:
+        print(f"RMSE {si['rmse']:.6g} {si['unit']} (SI)")
     print(f"SSE {result.sse:.6g}   NRMSE {100 * result.nrmse:.3g}% (RMSE / data range)   AIC {result.aic:.2f}   "
           f"nfev {result.nfev}")
     for w in result.warnings:
