@@ -53,7 +53,7 @@ def test_bad_vary_syntax_is_an_input_error(text):
 
 def test_spec_rejects_unknown_repeated_and_too_many_parameters(two_rod):
     bad = [(["nope.alpha=0:1:2"], [], "--vary"), (["friction.mu=0:1:2", "friction.mu=1:2:2"], [], "repeated"),
-           (["short.gap=0:1:2", "short.engage_time=0:0.1:2"], [], "not both"),
+           (["short.gap=0:1:2"], [], "short.gap has no effect: rod 'short' is engaged by engage_time"),
            ([f"{n}=0.1:0.2:2" for n in ("long.alpha", "short.alpha", "long.eps", "short.eps")], [], "1 to 3"),
            (["friction.mu=0:1:2"], ["long.alpha"], "--log"), (["friction.mu=0:1:2"], ["friction.mu"], "START")]
     for vary, log, match in bad:
@@ -230,7 +230,7 @@ def test_unreachable_scheduler_is_an_input_error():
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    with pytest.raises(InputError, match="--scheduler: cannot reach a Dask scheduler"):
+    with pytest.raises(InputError, match="--scheduler: no Dask scheduler answers at"):
         sweep.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
 
 
@@ -353,7 +353,8 @@ def test_bad_input_leaves_no_files(tmp_path, capsys):
     out.mkdir()
     (out / "notes.txt").write_text("mine")
     assert main(["atlas", str(TWO_ROD), "--vary", "friction.mu=0:1:2", "--out", str(out)]) == 2
-    assert "holds no atlas" in capsys.readouterr().err and os.listdir(out) == ["notes.txt"]
+    assert "holds files that fraccrash atlas does not write (notes.txt)" in capsys.readouterr().err
+    assert os.listdir(out) == ["notes.txt"]
 
 
 def test_progress_reports_rate_and_time_remaining(two_rod, tmp_path):

@@ -230,9 +230,11 @@ class _Space:
             if name in seen:
                 raise InputError("--free", f"{name} given twice")
             seen.add(name)
-            if name not in names:
-                model.value(name)  # raises the precise error (unknown rod, gap vs engage_time, ...)
-                raise InputError("--free", f"{name} is not a parameter of this model (one of {', '.join(names)})")
+            if name not in names:  # the rule atlas's --vary follows too: a name with no effect is an error
+                try:
+                    model.check_effective(name, "--free")
+                except InputError as exc:
+                    raise InputError("--free", f"{exc.rule} (parameters of this model: {', '.join(names)})") from None
         user = dict(bounds or {})
         for key, b in user.items():
             if key not in free:
@@ -541,6 +543,8 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None 
     h = model.simulation.dt if dt is None else check_finite("dt", dt)
     if not h > 0:
         raise InputError("dt", f"must be > 0, got {h:g}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError("seed", f"must be a whole number >= 0, got {seed!r}")
     if not isinstance(starts, int) or starts < 1:
         raise InputError("--starts", f"must be an integer >= 1, got {starts!r}")
     space = _Space(model, data, free, bounds)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 from dataclasses import dataclass, field
 
@@ -136,6 +137,7 @@ class Model:
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise InputError("rods.name", f"must be unique, repeated: {', '.join(sorted(dup))}")
+        check_column_names(names)
 
     def rod(self, name: str) -> Rod:
         """The rod called ``name``."""
@@ -146,12 +148,41 @@ class Model:
 
     # -- dotted parameter access -------------------------------------------------------------------
     def parameter_names(self) -> list[str]:
-        """Every settable dotted name of this model."""
+        """Every dotted name that has an effect on this model (the names a fit or an atlas may vary).
+
+        ``friction.mu`` is one only when the friction can act (``friction.active`` is not ``never``); a
+        rod has ``gap`` or ``engage_time``, whichever engages it.
+        """
         names = []
         for r in self.rods:
             names += [f"{r.name}.{k}" for k in ("alpha", "tau_x", "tau_f", "eps")]
             names.append(f"{r.name}.gap" if r.gap is not None else f"{r.name}.engage_time")
-        return names + ["friction.mu"]
+        return names + (["friction.mu"] if self.friction.active != "never" else [])
+
+    def check_effective(self, dotted: str, field: str = "") -> None:
+        """Raise :class:`InputError` (naming ``field``, default the name) unless ``dotted`` has an effect.
+
+        The one rule the fit (``free``) and the atlas (``vary``) share: an unknown name, a rod field the
+        rod does not use (``gap`` on a rod engaged at ``engage_time``, or the reverse) and
+        ``friction.mu`` on a model whose friction never acts are errors, not silent no-ops or switches.
+        """
+        field = field or dotted
+        if dotted in self.parameter_names():
+            return
+        owner, key = _split(dotted)
+        if owner == "friction":
+            if key == "mu":
+                raise InputError(field, "friction.mu has no effect: the model's friction never acts (no "
+                                 "[friction] table, or active = \"never\"); add a [friction] table to vary it")
+            raise InputError(field, f"{dotted!r}: the only numeric friction parameter is friction.mu")
+        rod = self.rod(owner) if owner in {r.name for r in self.rods} else None
+        if rod is None:
+            raise InputError(field, f"{dotted!r}: no rod {owner!r} (rods: {', '.join(r.name for r in self.rods)})")
+        if key in ("gap", "engage_time"):
+            used = "gap" if rod.gap is not None else "engage_time"
+            raise InputError(field, f"{dotted} has no effect: rod {owner!r} is engaged by {used}, not {key} "
+                             f"(change the model file to switch it)")
+        raise InputError(field, f"{dotted!r}: unknown rod parameter {key!r} (one of {', '.join(_ROD_NUMERIC)})")
 
     def value(self, dotted: str) -> float:
         """The value of a dotted parameter, e.g. ``long.alpha`` or ``friction.mu``."""
@@ -201,6 +232,75 @@ class Model:
 
 
 _ROD_NUMERIC = ("alpha", "tau_x", "tau_f", "eps", "gap", "engage_time")
+
+ROD_COLUMNS = ("f_{}", "f_{}_N", "t_contact_{}", "t_separation_{}")
+"""Every output column named after a rod (trajectory.csv, its SI columns, atlas.csv)."""
+FIXED_COLUMNS = ("t", "x", "v", "a", "q", "phase", "t_s", "x_m", "v_m_s", "a_m_s2", "q_N", "index", "script",
+                 "t_approach_end", "t_capture", "t_impact_end", "max_crush", "t_max_crush", "v_final",
+                 "t_final", "error")
+"""The other output columns (a rod-derived name must not equal one of them)."""
+
+
+def check_column_names(names) -> None:
+    """Refuse rod names whose output columns would collide (rods ``long`` and ``long_N`` both give
+    ``f_long_N``), in any output: the one place this is checked, when a model is built."""
+    owner: dict[str, str] = {c: "" for c in FIXED_COLUMNS}
+    for name in names:
+        for template in ROD_COLUMNS:
+            col = template.format(name)
+            if col in owner:
+                other = owner[col]
+                with_what = f"rod {other!r}'s column" if other else "a column of every run"
+                raise InputError("rods.name", f"rod {name!r} would write column {col!r}, which is also "
+                                 f"{with_what}: rename one of them")
+            owner[col] = name
+
+
+# -- how much memory a run needs ------------------------------------------------------------------------
+def run_memory(n_rods: int, steps: float) -> float:
+    """Bytes a run of ``steps`` steps needs, estimated: 8 bytes x (14 + 6 per rod) per step (the kernel's
+    arrays, the result and its energy account; measured ~170-200 B/step for two rods with pt2)."""
+    return float(steps) * 8.0 * (14 + 6 * n_rods)
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable; else physical memory)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return None
+
+
+def format_bytes(n: float) -> str:
+    """1.5e11 -> '140 GiB'."""
+    for unit, size in (("TiB", 2.0**40), ("GiB", 2.0**30), ("MiB", 2.0**20), ("KiB", 2.0**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def check_run_memory(n_rods: int, dt: float, t_end: float, field: str = "dt",
+                     shown: tuple[float, float, str] | None = None) -> None:
+    """Refuse a run whose estimated memory (:func:`run_memory`) exceeds what the machine has available.
+
+    ``dt`` and ``t_end`` are dimensionless; ``shown`` = (dt, t_end, unit) as the user gave them, for the
+    message.
+    """
+    steps = t_end / dt
+    need = run_memory(n_rods, steps)
+    have = available_memory()
+    if have is not None and need > have:
+        sdt, st, u = shown if shown is not None else (dt, t_end, "")
+        raise InputError(field, f"a run of t_end / dt = {st:g}{u} / {sdt:g}{u} = {steps:.3g} steps needs about "
+                         f"{format_bytes(need)} of memory and {format_bytes(have)} is available: use a larger "
+                         "dt or a smaller t_end")
 
 
 def _split(dotted: str) -> tuple[str, str]:

@@ -21,7 +21,7 @@ from typing import Any
 
 from .errors import InputError
 from .model import FRICTION_MODES, Friction, Model, Rod, Simulation
-from .rheology import check_finite
+from .rheology import check_finite, validate_law
 from .units import SIUnits
 
 _TOP = {"simulation", "rods", "friction", "units"}
@@ -36,11 +36,14 @@ def load_model(path: str | Path) -> Model:
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # utf-8-sig: a byte-order mark (as some Windows editors write) is accepted and dropped
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError("", "model file not found", source) from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise InputError("", f"cannot read model file ({exc.__class__.__name__})", source) from None
+    except UnicodeDecodeError as exc:
+        raise InputError("", f"not UTF-8 text (byte {exc.start}); save the model file as UTF-8", source) from None
+    except OSError as exc:
+        raise InputError("", f"cannot read model file ({exc.strerror or exc.__class__.__name__})", source) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -58,8 +61,17 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
     sim_t = _table(data, "simulation", required=True)
     _check_keys("simulation", sim_t, _SIM)
     tscale = units.time if units else 1.0
-    t_end = _num("simulation.t_end", sim_t["t_end"]) / tscale
-    dt = _num("simulation.dt", sim_t["dt"]) / tscale
+    u = " s" if units else ""
+    t_end_file = _num("simulation.t_end", sim_t["t_end"])
+    dt_file = _num("simulation.dt", sim_t["dt"])
+    # checked in the file's units, so that an SI file's errors quote its own values
+    if t_end_file <= 0:
+        raise InputError("simulation.t_end", f"must be > 0, got {t_end_file:g}{u}")
+    if not 0 < dt_file < t_end_file:
+        raise InputError("simulation.dt", f"must satisfy 0 < dt < t_end, got dt={dt_file:g}{u}, "
+                         f"t_end={t_end_file:g}{u}")
+    t_end = t_end_file / tscale
+    dt = dt_file / tscale
     scheme = sim_t.get("scheme")
     if scheme is not None and not isinstance(scheme, str):
         raise InputError("simulation.scheme", f"must be a string, got {scheme!r}")
@@ -87,11 +99,16 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
         active = fr_t.get("active", "after-approach")
         if not isinstance(active, str) or active not in FRICTION_MODES:
             raise InputError("friction.active", f"must be one of {', '.join(FRICTION_MODES)}, got {active!r}")
-        friction = Friction(mu=_num("friction.mu", fr_t["mu"]), active=active)
+        mu = _num("friction.mu", fr_t["mu"])
+        if active == "never" and mu != 0:
+            raise InputError("friction.mu", f"has no effect with active = \"never\" (got mu = {mu:g}): "
+                             "set active to after-approach or always, or remove the [friction] table")
+        friction = Friction(mu=mu, active=active)
     model = Model(rods=rods, friction=friction, simulation=simulation, units=units, name=name)
     for r in model.rods:
         if r.engage_time is not None and r.engage_time >= simulation.t_end:
-            raise InputError(f"{r.name}.engage_time", "must be < simulation.t_end")
+            raise InputError(f"{r.name}.engage_time", f"must be < simulation.t_end, got "
+                             f"{r.engage_time * tscale:g}{u} >= {t_end_file:g}{u}")
     return model
 
 
@@ -117,10 +134,12 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
     gap = _num(f"{label}.gap", table["gap"]) if "gap" in table else None
     engage = _num(f"{label}.engage_time", table["engage_time"]) if "engage_time" in table else None
     if units is not None:
-        if not 0 < alpha <= 1:
-            raise InputError(f"{label}.alpha", f"must be in (0, 1], got {alpha:g}")
-        if stiffness <= 0:
-            raise InputError(f"{label}.stiffness", f"must be > 0, got {stiffness:g}")
+        # checked in SI first, so that the messages quote the file's values (s^alpha, N/m, m, s)
+        validate_law(alpha, tau_x, tau_f, stiffness, prefix=label, stiffness_field="stiffness")
+        if gap is not None and gap < 0:
+            raise InputError(f"{label}.gap", f"must be >= 0, got {gap:g} m")
+        if engage is not None and engage < 0:
+            raise InputError(f"{label}.engage_time", f"must be >= 0, got {engage:g} s")
         tau_x = units.tau_to_dimensionless(tau_x, alpha)
         tau_f = units.tau_to_dimensionless(tau_f, alpha)
         stiffness = units.stiffness_to_eps(stiffness)
@@ -168,21 +187,42 @@ def _num(field: str, value: Any) -> float:
     return check_finite(field, value)
 
 
-def dump_model(model: Model) -> str:
-    """The model as a dimensionless TOML model file (round-trips through :func:`load_model`)."""
+def dump_model(model: Model, *, dt: float | None = None, scheme: str | None = None) -> str:
+    """The model as a TOML model file that round-trips through :func:`load_model`.
+
+    A model with :class:`~fraccrash.units.SIUnits` is written as an SI file (its ``[units]``, tau in
+    s^alpha, stiffness in N/m, gaps in m, times in s); others as dimensionless files. ``dt`` and
+    ``scheme`` (dimensionless step, scheme name) replace the model's run settings, e.g. with the ones a
+    fit used, so that simulating the file reproduces that fit's curve.
+    """
     sim = model.simulation
-    lines = ["[simulation]", f"t_end = {_fmt(sim.t_end)}", f"dt = {_fmt(sim.dt)}"]
-    if sim.scheme:
-        lines.append(f'scheme = "{sim.scheme}"')
+    u = model.units
+    ts = u.time if u else 1.0
+    step = sim.dt if dt is None else float(dt)
+    name = sim.scheme if scheme is None else scheme
+    lines = []
+    if u is not None:
+        lines += ["[units]", 'system = "SI"', f"mass = {_fmt(u.mass)}", f"v0 = {_fmt(u.v0)}", f"g = {_fmt(u.g)}", ""]
+    lines += ["[simulation]", f"t_end = {_fmt(sim.t_end * ts)}", f"dt = {_fmt(step * ts)}"]
+    if name:
+        lines.append(f'scheme = "{name}"')
     for r in model.rods:
-        lines += ["", "[[rods]]", f'name = "{r.name}"', f"alpha = {_fmt(r.alpha)}", f"tau_x = {_fmt(r.tau_x)}",
-                  f"tau_f = {_fmt(r.tau_f)}", f"eps = {_fmt(r.eps)}"]
-        lines.append(f"gap = {_fmt(r.gap)}" if r.gap is not None else f"engage_time = {_fmt(r.engage_time)}")
-    if model.friction.active != "never" or model.friction.mu:
+        lines += ["", "[[rods]]", f'name = "{r.name}"', f"alpha = {_fmt(r.alpha)}"]
+        if u is None:
+            lines += [f"tau_x = {_fmt(r.tau_x)}", f"tau_f = {_fmt(r.tau_f)}", f"eps = {_fmt(r.eps)}"]
+            lines.append(f"gap = {_fmt(r.gap)}" if r.gap is not None else f"engage_time = {_fmt(r.engage_time)}")
+        else:
+            lines += [f"tau_x = {_fmt(u.tau_to_si(r.tau_x, r.alpha))}  # s^alpha",
+                      f"tau_f = {_fmt(u.tau_to_si(r.tau_f, r.alpha))}  # s^alpha",
+                      f"stiffness = {_fmt(u.eps_to_stiffness(r.eps))}  # N/m"]
+            lines.append(f"gap = {_fmt(r.gap * u.length)}  # m" if r.gap is not None
+                         else f"engage_time = {_fmt(r.engage_time * u.time)}  # s")
+    if model.friction.active != "never":
         lines += ["", "[friction]", f"mu = {_fmt(model.friction.mu)}", f'active = "{model.friction.active}"']
     return "\n".join(lines) + "\n"
 
 
 def _fmt(v: float) -> str:
-    assert math.isfinite(v)
+    if not math.isfinite(v):
+        raise InputError("model", f"cannot write a non-finite value ({v}) to a model file")
     return repr(float(v))

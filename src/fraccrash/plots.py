@@ -27,62 +27,102 @@ def mark_events(ax, result: SimulationResult, label: bool = False) -> None:
         seen.add(text)
 
 
+# x and v have their own colours; forces take theirs from a palette that repeats neither them nor an event's
+X_COLOR = "tab:blue"
+V_COLOR = "tab:orange"
+FORCE_COLORS = ("tab:brown", "darkviolet", "tab:olive", "tab:cyan", "tab:pink", "navy", "darkgoldenrod", "teal",
+                "maroon", "slateblue")
+"""Rod force colours, in rod order (cycled beyond ten rods)."""
+FRICTION_COLOR = "dimgray"
+RUN_COLORS = ("tab:blue", "tab:orange", "tab:green", "black", "tab:gray", "goldenrod")
+"""compare: one colour per run for x, v and the differences (forces use :data:`FORCE_COLORS`)."""
+
+
+def _event_legend(ax, result: SimulationResult, ts: float = 1.0, loc: str = "lower right") -> None:
+    """The event lines of ``result`` (times scaled by ``ts``) with their own legend on ``ax``."""
+    seen = {}
+    for ev in result.events:
+        color, ls = _EVENT_STYLE[ev.kind]
+        text = ev.kind.value + (f" ({ev.rod})" if ev.rod else "")
+        line = ax.axvline(ev.t * ts, color=color, ls=ls, lw=0.8, alpha=0.8)
+        seen.setdefault(text, line)
+    if seen:
+        leg = ax.legend(list(seen.values()), list(seen), loc=loc, fontsize=7, title="events", title_fontsize=7)
+        ax.add_artist(leg)
+
+
+def _mark(ax, result: SimulationResult, ts: float = 1.0) -> None:
+    for ev in result.events:
+        color, ls = _EVENT_STYLE[ev.kind]
+        ax.axvline(ev.t * ts, color=color, ls=ls, lw=0.8, alpha=0.8)
+
+
 def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None = None):
-    """x, v and the forces against t, with the phase boundaries marked."""
+    """x, v and the forces against t, with the phase boundaries marked and named in a legend."""
     si = result.units is not None if si is None else si
     u = result.units
     ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True, constrained_layout=True)
     t = result.t * ts
-    axes[0].plot(t, result.x * xs, color="tab:blue")
+    axes[0].plot(t, result.x * xs, color=X_COLOR)
     axes[0].set_ylabel("crush x [m]" if si else "x (dimensionless)")
-    axes[1].plot(t, result.v * vs, color="tab:orange")
+    axes[1].plot(t, result.v * vs, color=V_COLOR)
     axes[1].axhline(0, color="gray", lw=0.5)
     axes[1].set_ylabel("velocity v [m/s]" if si else "v (dimensionless)")
-    for name, f in result.forces.items():
-        axes[2].plot(t, f * fs, label=f"rod {name}")
+    for k, (name, f) in enumerate(result.forces.items()):
+        axes[2].plot(t, f * fs, color=FORCE_COLORS[k % len(FORCE_COLORS)], label=f"rod {name}")
     if result.friction.any():
-        axes[2].plot(t, result.friction * fs, color="gray", lw=1, label="friction q")
+        axes[2].plot(t, result.friction * fs, color=FRICTION_COLOR, lw=1, label="friction q")
     axes[2].set_ylabel("force [N]" if si else "force (dimensionless)")
     axes[2].set_xlabel("t [s]" if si else "t (dimensionless)")
+    _event_legend(axes[0], result, ts)
     for ax in axes:
-        if si:
-            for ev in result.events:
-                color, ls = _EVENT_STYLE[ev.kind]
-                ax.axvline(ev.t * ts, color=color, ls=ls, lw=0.8, alpha=0.8)
-        else:
-            mark_events(ax, result, label=ax is axes[0])
+        if ax is not axes[0]:
+            _mark(ax, result, ts)
         ax.grid(alpha=0.3)
     axes[2].legend(loc="best", fontsize=8)
-    if not si:
-        axes[0].legend(loc="lower right", fontsize=7)
-    fig.suptitle(f"{title}  scheme={result.scheme}, dt={result.dt:g}, script: {result.script.value}", fontsize=10)
+    step = f"dt={result.dt * ts:g} s" if si else f"dt={result.dt:g}"
+    fig.suptitle(f"{title}  scheme={result.scheme}, {step}, script: {result.script.value}", fontsize=10)
     return fig
 
 
-def compare_figure(results: dict[str, SimulationResult], title: str = ""):
-    """x, v and rod forces of several runs overlaid (label -> result), with x differences to the first."""
-    fig, axes = plt.subplots(4, 1, figsize=(7.5, 10), sharex=True, constrained_layout=True)
+def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bool | None = None):
+    """x, v and rod forces of several runs overlaid (label -> result), with x differences to the first.
+
+    Runs differ by line style (and colour in x, v and the differences); forces are coloured by rod from a
+    palette of their own. The first run's events are marked, with their legend.
+    """
     labels = list(results)
     ref = results[labels[0]]
+    si = ref.units is not None if si is None else si
+    u = ref.units
+    ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
+    fig, axes = plt.subplots(4, 1, figsize=(7.5, 10), sharex=True, constrained_layout=True)
     for k, (label, r) in enumerate(results.items()):
         ls = ["-", "--", ":", "-."][k % 4]
-        axes[0].plot(r.t, r.x, ls=ls, label=label)
-        axes[1].plot(r.t, r.v, ls=ls, label=label)
-        for name, f in r.forces.items():
-            axes[2].plot(r.t, f, ls=ls, label=f"{name}, {label}")
+        color = RUN_COLORS[k % len(RUN_COLORS)]
+        axes[0].plot(r.t * ts, r.x * xs, ls=ls, color=color, label=label)
+        axes[1].plot(r.t * ts, r.v * vs, ls=ls, color=color, label=label)
+        for j, (name, f) in enumerate(r.forces.items()):
+            axes[2].plot(r.t * ts, f * fs, ls=ls, color=FORCE_COLORS[j % len(FORCE_COLORS)], label=f"{name}, {label}")
         if k:
             common = r.t <= min(r.t[-1], ref.t[-1])
             t = r.t[common]
-            axes[3].plot(t, r.x[common] - np.interp(t, ref.t, ref.x), ls=ls,
+            axes[3].plot(t * ts, (r.x[common] - np.interp(t, ref.t, ref.x)) * xs, ls=ls, color=color,
                          label=f"{label} - {labels[0]}")
-    axes[0].set_ylabel("x")
-    axes[1].set_ylabel("v")
-    axes[2].set_ylabel("rod forces")
-    axes[3].set_ylabel(f"x - x[{labels[0]}]")
-    axes[3].set_xlabel("t (dimensionless)")
+    axes[0].set_ylabel("crush x [m]" if si else "x")
+    axes[1].set_ylabel("velocity v [m/s]" if si else "v")
+    axes[2].set_ylabel("rod forces [N]" if si else "rod forces")
+    axes[3].set_ylabel(f"x - x[{labels[0]}]" + (" [m]" if si else ""))
+    axes[3].set_xlabel("t [s]" if si else "t (dimensionless)")
+    _event_legend(axes[0], ref, ts, loc="upper left")
     for ax in axes:
+        if ax is not axes[0]:
+            _mark(ax, ref, ts)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle(title, fontsize=10)
+        if ax is not axes[1] and ax.get_legend_handles_labels()[1]:  # v has the same runs as x
+            ax.legend(fontsize=7, loc="lower right" if ax is axes[0] else "best")
+    head, _, runs = title.partition(": ")
+    text = f"{head}:\n{runs}" if runs else title
+    fig.suptitle(text + (f"  (events of {labels[0]})" if ref.events else ""), fontsize=9)
     return fig

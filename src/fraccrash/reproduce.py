@@ -37,6 +37,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from .data import Dataset, paper_data
+from .errors import InputError
 from .events import EventKind, Script
 from .identify import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
 from .model import Friction, Model, Rod, Simulation
@@ -331,6 +332,8 @@ def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0,
               workers: int = 1, progress: Progress | None = None) -> Reproduction:
     """Run the whole reproduction (see the module docstring)."""
     scheme = get_scheme(scheme).name
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError("seed", f"must be a whole number >= 0, got {seed!r}")
     t0 = time.perf_counter()
     fits = _execute(_plan(), scheme, dt, seed, starts, workers, progress)
 

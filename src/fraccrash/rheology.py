@@ -55,13 +55,18 @@ class ZenerLaw:
         return math.inf if self.tau_f == 0 else self.eps * self.tau_x / self.tau_f
 
 
-def validate_law(alpha: float, tau_x: float, tau_f: float, eps: float, prefix: str = "") -> None:
-    """Raise :class:`InputError` unless the parameters satisfy 0 < alpha <= 1 and restrictions (5)."""
+def validate_law(alpha: float, tau_x: float, tau_f: float, eps: float, prefix: str = "",
+                 stiffness_field: str = "eps") -> None:
+    """Raise :class:`InputError` unless the parameters satisfy 0 < alpha <= 1 and restrictions (5).
+
+    ``stiffness_field`` names the last argument in messages (``stiffness`` for an SI file's N/m value:
+    the rules are the same in both systems, as the scaling is positive).
+    """
     p = f"{prefix}." if prefix else ""
     alpha = check_finite(f"{p}alpha", alpha)
     tau_x = check_finite(f"{p}tau_x", tau_x)
     tau_f = check_finite(f"{p}tau_f", tau_f)
-    eps = check_finite(f"{p}eps", eps)
+    eps = check_finite(f"{p}{stiffness_field}", eps)
     if not 0.0 < alpha <= 1.0:
         raise InputError(f"{p}alpha", f"must be in (0, 1], got {alpha:g}")
     if tau_f < 0.0:
@@ -69,4 +74,4 @@ def validate_law(alpha: float, tau_x: float, tau_f: float, eps: float, prefix: s
     if not tau_x > tau_f:
         raise InputError(f"{p}tau_f", f"must be < tau_x (eq. 5: tau_x > tau_f), got tau_f={tau_f:g} >= tau_x={tau_x:g}")
     if not eps > 0.0:
-        raise InputError(f"{p}eps", f"must be > 0 (eq. 5), got {eps:g}")
+        raise InputError(f"{p}{stiffness_field}", f"must be > 0 (eq. 5), got {eps:g}")

@@ -35,7 +35,6 @@ import json
 import math
 import os
 import re
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -47,9 +46,10 @@ from typing import Any
 import numpy as np
 
 from . import __version__
+from ._files import atomic_write
 from .errors import InputError
 from .events import EventKind, Script
-from .model import Model, Simulation
+from .model import Model, Simulation, available_memory, check_run_memory, format_bytes
 from .schemes import DEFAULT_SCHEME, get_scheme
 from .simulate import simulate
 
@@ -69,6 +69,9 @@ ERROR_SCRIPT = "inadmissible"
 
 SCRIPT_ORDER = tuple(s.value for s in Script) + (ERROR_SCRIPT,)
 """Every category an atlas row can fall into, in legend order."""
+
+_ROW_BYTES = 80
+"""Memory per cell of a stored row (a str of ~20 characters in a list), for the grid-size check."""
 
 _SPEC_RE = re.compile(r"^\s*([^=\s]+)\s*=\s*([^:]+):([^:]+):([^:]+)\s*$")
 
@@ -126,15 +129,6 @@ def parse_vary(text: str, log: bool = False) -> Axis:
     if log and not (start > 0 and stop > 0):
         raise InputError("--log", f"{name}: log spacing needs START and STOP > 0, got {start:g}:{stop:g}")
     return Axis(name=name, start=start, stop=stop, count=count, log=log)
-
-
-def _settable(model: Model) -> list[str]:
-    names = list(model.parameter_names())
-    for r in model.rods:  # Model.with_values may switch a rod between gap and engage_time
-        for key in ("gap", "engage_time"):
-            if f"{r.name}.{key}" not in names:
-                names.append(f"{r.name}.{key}")
-    return names
 
 
 @dataclass(frozen=True)
@@ -225,17 +219,15 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
             m = _SPEC_RE.match(v) if isinstance(v, str) else None
             axes.append(parse_vary(v, log=bool(m) and m.group(1) in log))
     names = [a.name for a in axes]
-    settable = _settable(model)
-    for n in names:
-        if n not in settable:
-            raise InputError("--vary", f"{n!r} is not a parameter of this model (one of {', '.join(settable)})")
+    for n in names:  # the rule fit's free names follow too: a name with no effect is an error
+        try:
+            model.check_effective(n, "--vary")
+        except InputError as exc:
+            raise InputError("--vary", f"{exc.rule} (parameters of this model: "
+                             f"{', '.join(model.parameter_names())})") from None
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InputError("--vary", f"each parameter may be varied once, repeated: {', '.join(dup)}")
-    owners = [n.split(".")[0] for n in names if n.endswith((".gap", ".engage_time"))]
-    both = sorted({o for o in owners if owners.count(o) > 1})
-    if both:
-        raise InputError("--vary", f"rod {both[0]!r}: vary gap or engage_time, not both")
     for n in sorted(log):
         if n not in names:
             raise InputError("--log", f"{n!r} is not one of the varied parameters ({', '.join(names)})")
@@ -243,7 +235,14 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     settings_dt = sim.dt if dt is None else dt
     settings_t_end = sim.t_end if t_end is None else t_end
     Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
+    check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt")
     name = get_scheme(scheme if scheme is not None else sim.scheme).name
+    size = math.prod(a.count for a in axes)
+    need = size * _ROW_BYTES * (len(model.rods) * 2 + 12 + len(axes))
+    have = available_memory()
+    if have is not None and need > have:
+        raise InputError("--vary", f"a grid of {size:.3g} points needs about {format_bytes(need)} of memory for "
+                         f"its rows and {format_bytes(have)} is available: use fewer points")
     return AtlasSpec(model=model, axes=tuple(axes), scheme=name or DEFAULT_SCHEME, dt=float(settings_dt),
                      t_end=float(settings_t_end))
 
@@ -266,6 +265,12 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
         result = simulate(model, scheme=spec.scheme, dt=spec.dt, t_end=spec.t_end)
     except InputError as exc:
         row["error"] = " ".join(str(exc).split())  # one line, whatever the message
+        return row
+    bad = next((k for k in ("x", "v", "a") if not np.isfinite(getattr(result, k)).all()), None)
+    if bad is not None:  # no NaN or infinity reaches atlas.csv: the point is outside the scheme's range
+        t_bad = float(result.t[np.flatnonzero(~np.isfinite(getattr(result, bad)))[0]])
+        row["error"] = (f"scheme {spec.scheme} overflowed: {bad} is not finite from t = {t_bad:.6g} (parameters "
+                        "outside the range it can integrate at this dt)")
         return row
     row["script"] = result.script.value
     for r in model.rods:
@@ -347,6 +352,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
     if workers is not None and scheduler is not None:
         raise InputError("--workers", "give --workers (local processes) or --scheduler (Dask), not both")
     if scheduler is not None:
+        check_scheduler_address(scheduler, probe_timeout=min(connect_timeout, 3.0))
         try:
             from distributed import Client
         except ImportError:
@@ -378,6 +384,34 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
     return ExecutorHandle(InProcessExecutor(), 1, "in-process")
 
 
+_SCHEDULER_RE = re.compile(r"^(?:(tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})/?$")
+
+
+def check_scheduler_address(address: str, probe_timeout: float | None = 3.0) -> None:
+    """Raise :class:`InputError` at once unless ``address`` is a Dask scheduler address that answers.
+
+    The form is ``[tcp|tls|ws|wss://]HOST:PORT``; with ``probe_timeout`` a TCP connection is tried first,
+    so an address where nothing listens is refused in at most that many seconds rather than after the
+    client's own retries.
+    """
+    m = _SCHEDULER_RE.match(address.strip()) if isinstance(address, str) else None
+    if not m:
+        raise InputError("--scheduler", f"must be a Dask scheduler address [tcp://]HOST:PORT (e.g. "
+                         f"tcp://127.0.0.1:8786), got {address!r}")
+    host, port = m.group(2).strip("[]"), int(m.group(3))
+    if not 0 < port < 65536:
+        raise InputError("--scheduler", f"port must be in 1..65535, got {port}")
+    if probe_timeout is None:
+        return
+    import socket
+
+    try:
+        socket.create_connection((host, port), timeout=probe_timeout).close()
+    except OSError as exc:
+        reason = exc.strerror or exc.__class__.__name__
+        raise InputError("--scheduler", f"no Dask scheduler answers at {address} ({reason})") from None
+
+
 def _exit_with_parent(parent: int) -> None:
     """Process-pool initializer: end this worker once its parent is gone.
 
@@ -402,34 +436,6 @@ def default_batch_size(pending: int, slots: int) -> int:
 
 
 # -- store ----------------------------------------------------------------------------------------------
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    umask = os.umask(0)
-    os.umask(umask)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _csv_line(cells: Sequence[str]) -> str:
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow(cells)
@@ -503,7 +509,7 @@ class AtlasStore:
         mpath = self.dir / MANIFEST
         if not mpath.exists():
             manifest = self._wanted_manifest() | {"fraccrash": __version__}
-            _atomic_write(mpath, (json.dumps(manifest, indent=2) + "\n").encode())
+            atomic_write(mpath, (json.dumps(manifest, indent=2) + "\n").encode())
         self._load_partial()
         self._fd = os.open(self.dir / PARTIAL, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         if os.fstat(self._fd).st_size == 0:
@@ -575,7 +581,7 @@ class AtlasStore:
     def finish(self) -> AtlasTable:
         """Write ``atlas.csv`` atomically from the stored rows and return them."""
         table = self.table()
-        _atomic_write(self.dir / ATLAS, table.csv_bytes())
+        atomic_write(self.dir / ATLAS, table.csv_bytes())
         return table
 
     def close(self) -> None:

@@ -161,9 +161,9 @@ def test_missing_file(tmp_path, capsys):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args,message", [(["--dt", "0"], "simulation.dt"), (["--dt", "nan"], "--dt: must be finite"),
+@pytest.mark.parametrize("args,message", [(["--dt", "0"], "--dt: must satisfy 0 < dt < t_end"), (["--dt", "nan"], "--dt: must be finite"),
                                            (["--scheme", "nope"], "unknown scheme"),
-                                           (["--t-end", "-1"], "simulation.t_end: must be > 0"),
+                                           (["--t-end", "-1"], "--t-end: must be > 0"),
                                            (["--dt", "abc"], "invalid float value")])
 def test_bad_overrides(tmp_path, capsys, args, message):
     out = tmp_path / "out"

@@ -1,8 +1,11 @@
 """Command-line interface: a thin layer over the library API.
 
 Each subcommand lives in its own module exposing ``register(subparsers)``, which adds its parser and
-sets ``func`` (taking the parsed arguments, returning an exit code). Bad input of any kind ends in one
-line on stderr and exit code 2, with no output written; the library itself prints nothing.
+sets ``func`` (taking the parsed arguments, returning an exit code), and ``OUTPUTS``, the set of files it
+owns in ``--out``. Command modules import only the standard library at module level; the numerical
+machinery (numpy, scipy, matplotlib, numba) is imported when a command runs, so ``--help`` and
+``--version`` answer at once. Bad input of any kind ends in one line on stderr and exit code 2, with no
+output written; the library itself prints nothing.
 """
 
 from __future__ import annotations
@@ -10,11 +13,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import InputError
 from . import atlas as _atlas
 from . import compare as _compare
-from . import pulse as _pulse
 from . import fit as _fit
+from . import pulse as _pulse
 from . import reproduce as _reproduce
 from . import simulate as _simulate
 
@@ -39,12 +41,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ..errors import InputError
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"fraccrash: error: {exc}", file=sys.stderr)
+        print(f"fraccrash: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("fraccrash: interrupted", file=sys.stderr)

@@ -8,14 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-from .. import plots
-from ..errors import InputError
-from ..modelfile import load_model
-from ..rheology import check_finite
-from ..simulate import simulate
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+OUTPUTS = ("compare.json", "compare.png")
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,38 +18,70 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--schemes", default="paper,gl", help="comma-separated scheme names (default: paper,gl)")
     p.add_argument("--dt", default=None,
-                   help="comma-separated time steps in the model file's units (default: the model file's)")
+                   help="comma-separated time steps in the model file's units, s for SI files "
+                        "(default: the model file's)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    out = check_out_dir(args.out)
+    import numpy as np
+
+    from .. import plots
+    from ..errors import InputError
+    from ..modelfile import load_model
+    from ..schemes import get_scheme
+    from ..simulate import simulate
+    from ._output import (announce_compilation, check_finite_result, check_out_dir, figure_bytes, json_bytes,
+                          run_overrides, time_unit, write_outputs, wrote)
+
+    out = check_out_dir(args.out, OUTPUTS, "compare")
     model = load_model(args.model)
     scale = model.units.time if model.units else 1.0
+    u = time_unit(model)
     schemes = [s.strip() for s in args.schemes.split(",") if s.strip()]
     if not schemes:
         raise InputError("--schemes", "give at least one scheme name")
+    for s in schemes:
+        if s not in get_scheme_names():
+            raise InputError("--schemes", f"unknown scheme {s!r} (one of {', '.join(get_scheme_names())})")
     if args.dt is None:
-        steps = [model.simulation.dt]
+        steps_user = [model.simulation.dt * scale]
     else:
         try:
-            steps = [check_finite("--dt", float(s)) / scale for s in args.dt.split(",")]
+            steps_user = [float(s) for s in args.dt.split(",")]
         except ValueError:
             raise InputError("--dt", f"must be comma-separated numbers, got {args.dt!r}") from None
+    for h in steps_user:  # each step checked like simulate's --dt (file units, memory)
+        run_overrides(argparse.Namespace(dt=h, t_end=None), model)
+    announce_compilation()
     results = {}
     for scheme in schemes:
-        for dt in steps:
-            label = scheme if len(steps) == 1 else f"{scheme} dt={dt:g}"
-            results[label] = simulate(model, scheme=scheme, dt=dt)
+        get_scheme(scheme)
+        for h in steps_user:
+            label = scheme if len(steps_user) == 1 else f"{scheme} dt={h:g}{u}"
+            results[label] = r = simulate(model, scheme=scheme, dt=h / scale)
+            check_finite_result(r, model)
     first = next(iter(results.values()))
     rows = []
     for label, r in results.items():
         common = r.t <= min(r.t[-1], first.t[-1])
         dx = float(np.abs(r.x[common] - np.interp(r.t[common], first.t, first.x)).max())
         s = r.summary()
-        rows.append({"label": label, "scheme": r.scheme, "dt": r.dt, "script": s["script"], "events": s["events"],
-                     "max_crush": s["max_crush"], "final": s["final"], "forces_final": s["forces_final"],
-                     "max_abs_dx_vs_first": dx})
+        row = {"label": label, "scheme": r.scheme, "dt": r.dt, "script": s["script"], "events": s["events"],
+               "max_crush": s["max_crush"], "final": s["final"], "forces_final": s["forces_final"],
+               "max_abs_dx_vs_first": dx}
+        if model.units is not None:
+            row["dt_s"] = r.dt * scale
+            row["max_abs_dx_vs_first_m"] = dx * model.units.length
+        rows.append(row)
     fig = plots.compare_figure(results, title=f"{model.name}: " + " vs ".join(results))
-    write_outputs(out, {"compare.json": json_bytes({"runs": rows}), "compare.png": figure_bytes(fig)})
+    names = write_outputs(out, {"compare.json": json_bytes({"runs": rows}, "compare.json"),
+                                "compare.png": figure_bytes(fig)}, OUTPUTS)
+    wrote("compare", names, out, f"{len(results)} runs")
     return 0
+
+
+def get_scheme_names() -> list[str]:
+    from ..schemes import SCHEMES
+
+    return sorted(SCHEMES)

@@ -17,18 +17,18 @@ import argparse
 import csv
 import math
 import re
-import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
+from ._names import CFC_CLASSES, QUANTITIES
 
-from ..data import PAPER_TABLES, QUANTITIES, Dataset, load_csv, paper_data
-from ..errors import InputError
-from ..identify import NRMSE_DEFINITION, FitResult, fit, model_series
-from ..model import Model
-from ..modelfile import dump_model, load_model
-from ..rheology import check_finite
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
+    from ..data import Dataset
+    from ..identify import FitResult
+    from ..model import Model
+
+OUTPUTS = ("fit.json", "fitted.toml", "fit.png")
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,7 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                    help="bounds of a free parameter (repeatable); tau_f only while its tau_x is fixed")
     p.add_argument("--scheme", default="pt2", help="scheme (default pt2; paper snaps engage_time to the grid)")
-    p.add_argument("--dt", type=float, help="time step, dimensionless (default: the model file's)")
+    p.add_argument("--dt", type=float, help="time step, in the model file's units: s for SI files (default: "
+                   "the model file's)")
     p.add_argument("--profile", action="store_true", help="add a profile likelihood per free parameter")
     p.add_argument("--out", default="out/fit", help="output directory (default out/fit)")
     g = p.add_argument_group("crash-test pulses (--data is a pulse file)")
@@ -82,6 +83,7 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
     """A pulse file as fit data, with the notes that go into fit.json's warnings."""
     from ..pulse import process, read_pulse
     from ..pulse.fitdata import dataset_from_pulse, fit_units
+    from ..rheology import check_finite
 
     cfc = None if str(args.cfc).lower() == "none" else _cfc(args.cfc)
     pulse = read_pulse(args.data, channel=args.channel, unit=args.unit)
@@ -105,7 +107,7 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
 
 
 def _cfc(text: str) -> int:
-    from ..pulse import CFC_CLASSES
+    from ..errors import InputError
 
     try:
         value = int(text)
@@ -118,6 +120,9 @@ def _cfc(text: str) -> int:
 
 def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
     """``paper:<table>`` or a CSV file (SI files take the scales of the model's [units])."""
+    from ..data import PAPER_TABLES, load_csv, paper_data
+    from ..errors import InputError
+
     if spec.startswith("paper:"):
         name = spec.split(":", 1)[1]
         if name not in PAPER_TABLES:
@@ -128,6 +133,8 @@ def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
 
 def parse_window(text: str, data: Dataset) -> tuple[float, float]:
     """``T0:T1`` in the data's time unit -> dimensionless (T0, T1)."""
+    from ..errors import InputError
+
     if text.count(":") != 1:
         raise InputError("--window", f"must be T0:T1, got {text!r}")
     a, b = (s.strip() for s in text.split(":"))
@@ -144,6 +151,8 @@ def parse_window(text: str, data: Dataset) -> tuple[float, float]:
 
 def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
     """``NAME=LO:HI`` items -> {name: (lo, hi)}."""
+    from ..errors import InputError
+
     out = {}
     for item in items:
         name, sep, rng = item.partition("=")
@@ -159,6 +168,10 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
 
 def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
     """Data, fitted curve (and the starting model's), and the residuals."""
+    import numpy as np
+
+    from ..identify import model_series
+
     import matplotlib
 
     matplotlib.use("Agg")
@@ -190,19 +203,20 @@ def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
     return fig
 
 
-def _progress(label: str):
-    if not sys.stderr.isatty():
-        return None
-
-    def show(done: int, total: int) -> None:
-        end = "\n" if done >= total else ""
-        print(f"\r{label}: {done}/{total}", end=end, file=sys.stderr, flush=True)
-    return show
-
-
 def run(args: argparse.Namespace) -> int:
     """Read everything, fit, then write the outputs at once (bad input leaves no files)."""
-    out = check_out_dir(args.out)
+    from ..errors import InputError
+    from ..identify import NRMSE_DEFINITION, fit
+    from ..modelfile import dump_model, load_model
+    from ..schemes import get_scheme
+    from ._output import (announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
+                          positive_int, run_overrides, write_outputs, wrote)
+    from ._progress import ProgressBar
+
+    out = check_out_dir(args.out, OUTPUTS, "fit")
+    check_seed(args.seed)
+    positive_int("--starts", args.starts)
+    get_scheme(args.scheme)
     model = load_model(args.model)
     free = [s.strip() for s in args.free.split(",") if s.strip()]
     if not free:
@@ -220,18 +234,29 @@ def run(args: argparse.Namespace) -> int:
     if len(data) < len(free):
         raise InputError("data", f"{len(data)} rows for {len(free)} free parameters: need at least as many rows",
                          data.source)
-    dt = None if args.dt is None else check_finite("--dt", args.dt)
-    result = fit(model, data, free, scheme=args.scheme, dt=dt, bounds=bounds, seed=args.seed, starts=args.starts,
-                 profile=args.profile, progress=_progress("fit"))
+    # --dt in the model file's units, like every command's; checked (and its memory) before the fit
+    args.t_end = None
+    dt, _ = run_overrides(args, model)
+    announce_compilation()
+    bar = ProgressBar("fit", unit="start")
+    try:
+        result = fit(model, data, free, scheme=args.scheme, dt=dt, bounds=bounds, seed=args.seed,
+                     starts=args.starts, profile=args.profile, progress=bar.update)
+    finally:
+        bar.close()
     doc = result.as_dict()
     doc["warnings"] = list(doc["warnings"]) + notes
     doc["model"] = args.model
     doc["window"] = list(data.window) if data.window else None
+    if model.units is not None:
+        doc["dt_s"] = result.dt * model.units.time
     header = (f"# fitted by `fraccrash fit` from {args.model} on {data.source}: free {', '.join(free)}\n"
-              f"# SSE = {result.sse:.6g}, {NRMSE_DEFINITION} = {result.nrmse:.4g}\n")
-    files = {"fit.json": json_bytes(doc), "fitted.toml": (header + dump_model(result.model)).encode(),
+              f"# SSE = {result.sse:.6g}, {NRMSE_DEFINITION} = {result.nrmse:.4g}\n"
+              f"# simulation.dt and scheme are the fit's: simulating this file gives the fitted curve\n")
+    fitted = header + dump_model(result.model, dt=result.dt, scheme=result.scheme)
+    files = {"fit.json": json_bytes(doc, "fit.json"), "fitted.toml": fitted.encode(),
              "fit.png": figure_bytes(fit_figure(result, start=model, title=model.name))}
-    write_outputs(out, files)
+    names = write_outputs(out, files, OUTPUTS)
     width = max(len(n) for n in result.free)
     for name in result.free:
         se = result.stderr[name]
@@ -241,4 +266,5 @@ def run(args: argparse.Namespace) -> int:
           f"nfev {result.nfev}")
     for w in result.warnings:
         print(f"warning: {w}")
+    wrote("fit", names, out)
     return 0

@@ -10,13 +10,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import InputError
-from ..pulse.figures import force_crush_figure, pulse_figure
-from ..pulse.metrics import metrics_of
-from ..pulse.processing import CFC_CLASSES, process
-from ..pulse.readers import UNIT_NAMES, read_pulse
-from ..rheology import check_finite
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+from ._names import CFC_CLASSES, UNIT_NAMES
+
+OUTPUTS = ("metrics.json", "processing.json", "pulse.png", "force_crush.png")
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _cfc(text: str) -> int | None:
     """--cfc value -> class number, or None for unfiltered."""
+    from ..errors import InputError
+
     if str(text).strip().lower() in ("none", "0", "off"):
         return None
     try:
@@ -51,7 +50,15 @@ def _cfc(text: str) -> int | None:
 
 def run(args: argparse.Namespace) -> int:
     """Read, process, compute, then write every output at once (bad input leaves no directory)."""
-    out = check_out_dir(args.out)
+    from ..errors import InputError
+    from ..pulse.figures import force_crush_figure, pulse_figure
+    from ..pulse.metrics import metrics_of
+    from ..pulse.processing import process
+    from ..pulse.readers import read_pulse
+    from ..rheology import check_finite
+    from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs, wrote
+
+    out = check_out_dir(args.out, OUTPUTS, "pulse")
     cfc = _cfc(args.cfc)
     v0 = None if args.v0 is None else check_finite("--v0", args.v0)
     mass = None if args.mass is None else check_finite("--mass", args.mass)
@@ -70,8 +77,10 @@ def run(args: argparse.Namespace) -> int:
             "mass_source": "argument" if mass is not None else ("file" if pulse.mass is not None else None),
             **metrics.details()}
     title = Path(args.file).name
-    files = {"metrics.json": json_bytes(metrics.as_dict()), "processing.json": json_bytes(info),
+    files = {"metrics.json": json_bytes(metrics.as_dict(), "metrics.json"),
+             "processing.json": json_bytes(info, "processing.json"),
              "pulse.png": figure_bytes(pulse_figure(processed, metrics, title=title)),
              "force_crush.png": figure_bytes(force_crush_figure(processed, metrics, title=title))}
-    write_outputs(out, files)
+    names = write_outputs(out, files, OUTPUTS)
+    wrote("pulse", names, out)
     return 0

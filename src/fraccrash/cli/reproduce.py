@@ -11,18 +11,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
-import time
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
+    from ..model import Model
+    from ..reproduce import Reproduction
 
-from ..data import paper_data
-from ..identify import model_displacement
-from ..model import Model
-from ..reproduce import DT, T1, T_END, Reproduction, one_rod_model, report_markdown, reproduce, two_rod_model
-from ..schemes import get_scheme
-from ..simulate import simulate
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+OUTPUTS = ("summary.json", "report.md", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,26 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-class _Progress:
-    """Progress on stderr: a self-updating line on a terminal, one line per fit otherwise."""
+def reproduce(**kwargs) -> Reproduction:
+    """:func:`fraccrash.reproduce.reproduce`, imported when called."""
+    from ..reproduce import reproduce as _reproduce
 
-    def __init__(self) -> None:
-        self.t0 = time.perf_counter()
-        self.tty = sys.stderr.isatty()
-
-    def __call__(self, done: int, total: int, label: str) -> None:
-        el = time.perf_counter() - self.t0
-        if self.tty:
-            bar = "#" * int(24 * done / total)
-            end = "\n" if done >= total else ""
-            print(f"\r\033[Kreproduce [{bar:<24}] {done}/{total} {el:5.1f}s {label}", end=end, file=sys.stderr,
-                  flush=True)
-        else:
-            print(f"reproduce: {done}/{total} fits ({el:.1f} s) {label}", file=sys.stderr, flush=True)
-
-    def note(self, text: str) -> None:
-        """A line of status after the fits."""
-        print(f"reproduce: {text} ({time.perf_counter() - self.t0:.1f} s)", file=sys.stderr, flush=True)
+    return _reproduce(**kwargs)
 
 
 # -- figures in the paper's layout ----------------------------------------------------------------------
@@ -71,6 +52,10 @@ def _plt():
 
 
 def _curve(model: Model, t_max: float, scheme: str, dt: float):
+    import numpy as np
+
+    from ..identify import model_displacement
+
     tt = np.linspace(0.0, t_max, 500)
     return tt, model_displacement(model, tt, scheme=scheme, dt=dt)[0]
 
@@ -89,6 +74,9 @@ def _finish(ax, xlabel="t", ylabel="x") -> None:
 
 def fig3(rep: Reproduction):
     """Fig. 3: one rod on all data."""
+    from ..data import paper_data
+    from ..reproduce import T_END, one_rod_model
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
     c = rep.cases[0]
@@ -106,6 +94,11 @@ def fig3(rep: Reproduction):
 
 def fig4(rep: Reproduction):
     """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly."""
+    import numpy as np
+
+    from ..data import paper_data
+    from ..reproduce import T1, two_rod_model
+
     plt = _plt()
     fig, (ax, axd) = plt.subplots(2, 1, figsize=(6.5, 6.5), constrained_layout=True, sharex=True,
                                   gridspec_kw={"height_ratios": [3, 2]})
@@ -136,6 +129,9 @@ def fig4(rep: Reproduction):
 
 def fig5(rep: Reproduction):
     """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases."""
+    from ..data import paper_data
+    from ..reproduce import T1, T_END, two_rod_model
+
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True, sharey=True)
     for ax, classical, key, tag in ((axes[0], False, "phase1-fractional/stage2", "(a) fractional Zener"),
@@ -156,6 +152,9 @@ def fig5(rep: Reproduction):
 
 def fig6(rep: Reproduction):
     """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
+    from ..reproduce import T_END, two_rod_model
+    from ..simulate import simulate
+
     plt = _plt()
     fig, (ax, axf) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     rep_fig = rep.paper_figures["reported"]
@@ -184,19 +183,26 @@ FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig
 
 def run(args: argparse.Namespace) -> int:
     """Compute the reproduction and its figures, then write every file at once."""
-    out = check_out_dir(args.out)
-    scheme = get_scheme(args.scheme).name
-    if args.jobs < 1:
-        from ..errors import InputError
+    from ..reproduce import DT, report_markdown
+    from ..schemes import get_scheme
+    from ._output import (announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
+                          positive_int, write_outputs, wrote)
+    from ._progress import ProgressBar
 
-        raise InputError("--jobs", f"must be >= 1, got {args.jobs}")
-    progress = _Progress()
-    rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=min(args.jobs, os.cpu_count() or 1),
-                    progress=progress)
-    files = {"summary.json": json_bytes(rep.summary()), "report.md": report_markdown(rep).encode()}
+    out = check_out_dir(args.out, OUTPUTS, "reproduce")
+    scheme = get_scheme(args.scheme).name
+    check_seed(args.seed)
+    positive_int("--jobs", args.jobs)
+    announce_compilation()
+    bar = ProgressBar("reproduce", unit="fit")
+    try:
+        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=min(args.jobs, os.cpu_count() or 1),
+                        progress=bar.update)
+    finally:
+        bar.close()
+    files = {"summary.json": json_bytes(rep.summary(), "summary.json"), "report.md": report_markdown(rep).encode()}
     for name, make in FIGURES.items():
         files[name] = figure_bytes(make(rep))
-    progress.note("figures done")
-    write_outputs(out, files)
-    progress.note(f"wrote {', '.join(files)} to {out}/")
+    names = write_outputs(out, files, OUTPUTS)
+    wrote("reproduce", names, out)
     return 0

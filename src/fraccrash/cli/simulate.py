@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import argparse
 
-from .. import plots
-from ..modelfile import load_model
-from ..simulate import simulate
-from ._output import (add_run_options, check_out_dir, csv_bytes, figure_bytes, json_bytes, run_overrides,
-                      write_outputs)
+from ._output import add_run_options
+
+OUTPUTS = ("trajectory.csv", "summary.json", "trajectory.png", "metrics.json")
+"""The files this command owns in --out (metrics.json for SI models only)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,16 +22,29 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = check_out_dir(args.out)
+    from .. import plots
+    from ..modelfile import load_model
+    from ..schemes import get_scheme
+    from ..simulate import simulate
+    from ._output import (announce_compilation, check_finite_result, check_out_dir, csv_bytes, figure_bytes,
+                          json_bytes, run_overrides, write_outputs, wrote)
+
+    out = check_out_dir(args.out, OUTPUTS, "simulate")
     model = load_model(args.model)
+    if args.scheme is not None:
+        get_scheme(args.scheme)
     dt, t_end = run_overrides(args, model)
+    announce_compilation()
     result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
-    files = {"trajectory.csv": csv_bytes(result.columns()), "summary.json": json_bytes(result.summary()),
+    check_finite_result(result, model)
+    files = {"trajectory.csv": csv_bytes(result.columns(), "trajectory.csv"),
+             "summary.json": json_bytes(result.summary(), "summary.json"),
              "trajectory.png": figure_bytes(plots.trajectory_figure(result, title=model.name))}
     if model.units is not None:
         # an SI model's pulse gets the crash metrics a measured one gets from `fraccrash pulse`
         from ..pulse.metrics import metrics_from_result
 
-        files["metrics.json"] = json_bytes(metrics_from_result(result).as_dict())
-    write_outputs(out, files)
+        files["metrics.json"] = json_bytes(metrics_from_result(result).as_dict(), "metrics.json")
+    names = write_outputs(out, files, OUTPUTS)
+    wrote("simulate", names, out, f"script {result.script.value}")
     return 0
