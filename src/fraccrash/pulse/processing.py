@@ -189,6 +189,7 @@ def process(pulse: Pulse, *, cfc: int | None = 180, v0: float | None = None,
         raise InputError("data", f"a pulse needs at least 3 samples, got {n}")
 
     # 1. time zero
+    t0_given = t0 is not None
     if t0 is not None:
         t0 = float(t0)
         if not math.isfinite(t0) or t0 < t[0] - 0.5 * dt or t0 > t[-1]:
@@ -241,6 +242,10 @@ def process(pulse: Pulse, *, cfc: int | None = 180, v0: float | None = None,
         v0 = _finite_positive("--v0", v0)
         a = y
         v = v0 + cumulative_trapezoid(a, dt)
+        if t0_given and v[-1] > v0 * (1.0 + 1e-6):  # the offset window before a late T0 holds the impact
+            raise InputError("--t0", f"first contact at --t0 = {t0:g} s makes the velocity rise to {v[-1]:.3g} m/s, "
+                             f"above v0 = {v0:.3g} m/s: the zero-offset window before it holds part of the impact; "
+                             "give the file time of first contact (default: the file's t = 0)")
         crush = cumulative_trapezoid(v, dt)
         crush = crush - crush[j0]
     elif pulse.quantity == "velocity":

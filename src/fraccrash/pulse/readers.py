@@ -304,6 +304,10 @@ def _iso_channels(chan_dir: Path, stem: str | None, source: str) -> dict[str, Pa
             num = f"{int(m.group(1)):03d}"
             if num not in data_files:
                 raise InputError("", f"channel {num} ({code}) listed in {chn[0].name} has no data file", source)
+            if code.upper() in out:
+                raise InputError(chn[0].name, f"channel code {code} is listed twice (channels "
+                                 f"{out[code.upper()].suffix[1:]} and {num}): each channel code must be unique",
+                                 source)
             out[code.upper()] = data_files[num]
         if "number of channels" in first:
             declared = first["number of channels"].strip()
