@@ -266,9 +266,11 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
     except InputError as exc:
         row["error"] = " ".join(str(exc).split())  # one line, whatever the message
         return row
-    bad = next((k for k in ("x", "v", "a") if not np.isfinite(getattr(result, k)).all()), None)
+    series = {"x": result.x, "v": result.v, "a": result.a, "the kinetic energy": result.energy.kinetic,
+              "the energy residual": result.energy.residual}
+    bad = next((k for k, arr in series.items() if not np.isfinite(arr).all()), None)
     if bad is not None:  # no NaN or infinity reaches atlas.csv: the point is outside the scheme's range
-        t_bad = float(result.t[np.flatnonzero(~np.isfinite(getattr(result, bad)))[0]])
+        t_bad = float(result.t[np.flatnonzero(~np.isfinite(series[bad]))[0]])
         row["error"] = (f"scheme {spec.scheme} overflowed: {bad} is not finite from t = {t_bad:.6g} (parameters "
                         "outside the range it can integrate at this dt)")
         return row

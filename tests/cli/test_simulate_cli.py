@@ -161,7 +161,8 @@ def test_missing_file(tmp_path, capsys):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args,message", [(["--dt", "0"], "--dt: must satisfy 0 < dt < t_end"), (["--dt", "nan"], "--dt: must be finite"),
+@pytest.mark.parametrize("args,message", [(["--dt", "0"], "--dt: must satisfy 0 < dt < t_end"),
+                                          (["--dt", "nan"], "--dt: must be finite"),
                                            (["--scheme", "nope"], "unknown scheme"),
                                            (["--t-end", "-1"], "--t-end: must be > 0"),
                                            (["--dt", "abc"], "invalid float value")])

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from . import atlas as _atlas
 from . import compare as _compare
@@ -46,7 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            # numpy's floating-point warnings (an overflowing scheme) would spill onto the terminal before the
+            # one-line error: every result is checked for non-finite values and refused by name instead
+            warnings.filterwarnings("ignore", r"(overflow|invalid value|divide by zero) encountered", RuntimeWarning)
+            return int(args.func(args) or 0)
     except InputError as exc:
         print(f"fraccrash: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

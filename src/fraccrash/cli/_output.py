@@ -286,7 +286,8 @@ def check_finite_result(result, model) -> None:
     import numpy as np
 
     series = {"x": result.x, "v": result.v, "a": result.a, "q": result.friction,
-              **{f"f_{k}": f for k, f in result.forces.items()}}
+              **{f"f_{k}": f for k, f in result.forces.items()},
+              "the kinetic energy": result.energy.kinetic, "the energy residual": result.energy.residual}
     for name, arr in series.items():
         bad = ~np.isfinite(arr)
         if bad.any():

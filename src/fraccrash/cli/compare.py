@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
             steps_user = [float(s) for s in args.dt.split(",")]
         except ValueError:
             raise InputError("--dt", f"must be comma-separated numbers, got {args.dt!r}") from None
-    for h in steps_user:  # each step checked like simulate's --dt (file units, memory)
+    for h in ([None] if args.dt is None else steps_user):  # each step checked like simulate's --dt
         run_overrides(argparse.Namespace(dt=h, t_end=None), model)
     announce_compilation()
     results = {}

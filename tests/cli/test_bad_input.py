@@ -1,0 +1,359 @@
+"""Bad input through the command line, one class of issue 12 at a time.
+
+Every case asserts the contract of the CLI: exit code 2, exactly one line on stderr that names the
+field or flag, no traceback, and no new or changed file in --out (nor beside it). Cases run in-process
+through ``fraccrash.cli.main`` (the console script's entry point; a subprocess per case would cost a
+second each); a few run in a subprocess to see what a shell user sees.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fraccrash.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+EX = ROOT / "examples"
+TWO_ROD = EX / "paper-two-rod-fractional.toml"
+TWO_ROD_SI = EX / "paper-two-rod-fractional-si.toml"
+ONE_ROD = EX / "paper-one-rod.toml"
+NO_FRICTION = """
+[simulation]
+t_end = 0.151
+dt = 1e-3
+
+[[rods]]
+name = "long"
+alpha = 0.5
+tau_x = 10.0
+tau_f = 0.1
+eps = 1.0
+gap = 0.0
+
+[[rods]]
+name = "short"
+alpha = 0.9
+tau_x = 50.0
+tau_f = 0.01
+eps = 2.0
+engage_time = 0.04
+"""
+
+
+def snapshot(root: Path) -> dict[str, str]:
+    """Every file under ``root`` (hidden ones included) with a hash of its content."""
+    if not root.exists():
+        return {}
+    out = {}
+    for dirpath, _dirs, files in os.walk(root):
+        for name in files:
+            p = Path(dirpath) / name
+            out[str(p.relative_to(root))] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def expect_refusal(argv: list[str], capsys, *needles: str, watch: Path | None = None) -> str:
+    """Run the CLI, assert the bad-input contract, return the error line."""
+    out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else None
+    watched = watch if watch is not None else (out.parent if out is not None and str(out) else None)
+    before = snapshot(watched) if watched is not None and watched.is_dir() and watched != Path("/") else None
+    capsys.readouterr()
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    captured = capsys.readouterr()
+    assert code == 2, captured.err
+    assert "Traceback" not in captured.err and captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    if before is not None:
+        assert snapshot(watched) == before, "files appeared or changed"
+    return lines[0]
+
+
+def write(tmp_path: Path, name: str, text: str, encoding: str = "utf-8") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding=encoding)
+    return p
+
+
+# -- the command lines of every command, with a placeholder for --out --------------------------------------
+def commands(tmp_path: Path) -> dict[str, list[str]]:
+    pulse = write(tmp_path, "pulse.csv", "time_s,accel_g\n" + "".join(
+        f"{k * 1e-4:.4f},{-20 * np.sin(np.pi * k / 800) if k < 800 else 0.0:.6f}\n" for k in range(1200)))
+    return {
+        "simulate": ["simulate", TWO_ROD],
+        "compare": ["compare", TWO_ROD, "--dt", "1e-3"],
+        "atlas": ["atlas", TWO_ROD, "--vary", "friction.mu=0:1:2", "--dt", "1e-3", "--no-progress"],
+        "pulse": ["pulse", pulse, "--v0", "10"],
+        "fit": ["fit", "--model", TWO_ROD, "--data", "paper:table1", "--free", "long.tau_x", "--starts", "1"],
+        "reproduce": ["reproduce"],
+    }
+
+
+COMMANDS = ["simulate", "compare", "atlas", "pulse", "fit", "reproduce"]
+
+
+# -- 1. --out is checked before any work -------------------------------------------------------------------
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("where", ["empty", "proc", "sys", "under-a-file", "is-a-file", "foreign-files"])
+def test_out_is_checked_before_any_work(tmp_path, capsys, command, where):
+    argv = commands(tmp_path)[command]
+    if where == "empty":
+        out, needle = "", "must name a directory"
+    elif where == "proc":
+        out, needle = "/proc/x", "/proc/x"
+    elif where == "sys":
+        out, needle = "/sys/x", "/sys/x"
+    elif where == "under-a-file":
+        f = write(tmp_path, "afile", "mine")
+        out, needle = str(f / "sub"), "is a file, not a directory"
+    elif where == "is-a-file":
+        out, needle = str(write(tmp_path, "afile", "mine")), "is not a directory"
+    else:
+        d = tmp_path / "theirs"
+        d.mkdir()
+        (d / "notes.txt").write_text("mine")
+        out, needle = str(d), "does not write (notes.txt)"
+    if where in ("proc", "sys") and not Path(out).parent.is_dir():
+        pytest.skip(f"no {Path(out).parent} here")
+    expect_refusal([*argv, "--out", out], capsys, "--out", needle, watch=tmp_path)
+
+
+def test_a_command_refuses_the_directory_of_another(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["simulate", str(ONE_ROD), "--out", str(out), "--dt", "1e-3"]) == 0
+    expect_refusal(["compare", ONE_ROD, "--out", out], capsys, "--out", "trajectory.csv")
+
+
+@pytest.mark.parametrize("command,flag", [("fit", "--seed"), ("reproduce", "--seed")])
+def test_negative_seed(tmp_path, capsys, command, flag):
+    argv = commands(tmp_path)[command]
+    expect_refusal([*argv, "--seed", "-1", "--out", tmp_path / "o"], capsys, "--seed", ">= 0")
+
+
+@pytest.mark.parametrize("flag,value", [("--starts", "0"), ("--jobs", "0"), ("--workers", "0"),
+                                        ("--batch-size", "0")])
+def test_counts_must_be_positive(tmp_path, capsys, flag, value):
+    command = {"--starts": "fit", "--jobs": "reproduce"}.get(flag, "atlas")
+    argv = commands(tmp_path)[command]
+    expect_refusal([*argv, flag, value, "--out", tmp_path / "o"], capsys, flag, ">= 1")
+
+
+# memory: the step count and the grid size are estimated and refused with the estimate
+@pytest.mark.parametrize("command", ["simulate", "compare", "atlas", "fit"])
+def test_a_run_too_large_for_memory_is_refused_with_the_estimate(tmp_path, capsys, command):
+    model = write(tmp_path, "huge.toml", TWO_ROD.read_text().replace("t_end = 0.151", "t_end = 10.0")
+                  .replace("dt = 1e-4", "dt = 1e-9"))
+    argv = {"simulate": ["simulate", model], "compare": ["compare", model, "--schemes", "pt2"],
+            "atlas": ["atlas", model, "--vary", "friction.mu=0:1:2"],
+            "fit": ["fit", "--model", model, "--data", "paper:table1", "--free", "long.tau_x"]}[command]
+    line = expect_refusal([*argv, "--out", tmp_path / "o"], capsys, "simulation.dt", "1e+10 steps", "of memory",
+                          "available")
+    assert "GiB" in line or "TiB" in line
+
+
+def test_a_flag_dt_too_small_names_the_flag(tmp_path, capsys):
+    expect_refusal(["simulate", TWO_ROD, "--dt", "1e-12", "--t-end", "10", "--out", tmp_path / "o"], capsys,
+                   "--dt", "1e+13 steps")
+
+
+def test_an_atlas_grid_too_large_for_memory(tmp_path, capsys):
+    expect_refusal(["atlas", TWO_ROD, "--vary", "long.alpha=0.1:1:100000", "--vary", "long.eps=1:2:100000",
+                    "--out", tmp_path / "o"], capsys, "--vary", "grid of 1e+10 points", "of memory")
+
+
+@pytest.mark.parametrize("address,needle", [("notanaddress", "must be a Dask scheduler address"),
+                                            ("tcp://", "must be a Dask scheduler address"),
+                                            ("tcp://127.0.0.1:99999", "port must be in 1..65535")])
+def test_bad_scheduler_address_is_refused_at_once(tmp_path, capsys, address, needle):
+    expect_refusal(["atlas", TWO_ROD, "--vary", "friction.mu=0:1:2", "--scheduler", address,
+                    "--out", tmp_path / "o"], capsys, "--scheduler", needle)
+
+
+def test_scheduler_where_nothing_listens(tmp_path, capsys):
+    import socket
+
+    with socket.socket() as s:  # a loopback port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    expect_refusal(["atlas", TWO_ROD, "--vary", "friction.mu=0:1:2", "--scheduler", f"tcp://127.0.0.1:{port}",
+                    "--out", tmp_path / "o"], capsys, "--scheduler", "no Dask scheduler answers")
+
+
+# no NaN or infinity reaches a file
+def test_overflowing_run_writes_nothing(tmp_path, capsys):
+    model = write(tmp_path, "stiff.toml", ONE_ROD.read_text().replace("eps = 1.0", "eps = 1e200"))
+    expect_refusal(["simulate", model, "--scheme", "paper", "--dt", "1e-3", "--out", tmp_path / "o"], capsys,
+                   "rod.eps", "overflowed", "nothing was written")
+    expect_refusal(["compare", model, "--schemes", "paper", "--dt", "1e-3", "--out", tmp_path / "o"], capsys,
+                   "rod.eps", "overflowed")
+
+
+def test_overflowing_atlas_points_are_error_rows_without_inf(tmp_path, capsys):
+    out = tmp_path / "a"
+    assert main(["atlas", str(ONE_ROD), "--vary", "rod.eps=1:1e200:2", "--scheme", "paper", "--dt", "1e-3",
+                 "--out", str(out), "--no-progress"]) == 0
+    text = (out / "atlas.csv").read_text().lower()
+    assert "inf" not in text and "nan" not in text
+    rows = text.splitlines()[1:]
+    assert "overflowed" in rows[1] and "overflowed" not in rows[0]
+
+
+# parameters that do nothing are errors, and fit and atlas agree
+@pytest.mark.parametrize("name,needle", [("friction.mu", "friction never acts"),
+                                         ("short.gap", "engaged by engage_time, not gap"),
+                                         ("long.engage_time", "engaged by gap, not engage_time")])
+def test_inert_parameter_names_are_refused_by_atlas_and_fit_alike(tmp_path, capsys, name, needle):
+    model = write(tmp_path, "nofriction.toml", NO_FRICTION)
+    lines = [expect_refusal(["atlas", model, "--vary", f"{name}=0:0.1:3", "--out", tmp_path / "a"], capsys,
+                            "--vary", name, needle),
+             expect_refusal(["fit", "--model", model, "--data", "paper:table2", "--free", name,
+                             "--out", tmp_path / "f"], capsys, "--free", name, needle)]
+    assert lines[0].split(": ", 3)[-1] == lines[1].split(": ", 3)[-1]  # the same rule, word for word
+
+
+def test_friction_mu_with_active_never_is_refused(tmp_path, capsys):
+    model = write(tmp_path, "never.toml", TWO_ROD.read_text().replace('active = "after-approach"',
+                                                                       'active = "never"'))
+    expect_refusal(["simulate", model, "--out", tmp_path / "o"], capsys, "friction.mu", "has no effect")
+
+
+def test_unknown_names_are_refused(tmp_path, capsys):
+    expect_refusal(["atlas", TWO_ROD, "--vary", "middle.alpha=0:1:2", "--out", tmp_path / "a"], capsys,
+                   "--vary", "no rod 'middle'")
+    expect_refusal(["fit", "--model", TWO_ROD, "--data", "paper:table1", "--free", "long.colour",
+                    "--out", tmp_path / "f"], capsys, "--free", "unknown rod parameter 'colour'")
+
+
+# messages in the user's units; --dt in the model file's units in every command
+@pytest.mark.parametrize("command", ["simulate", "compare", "atlas", "fit"])
+def test_si_file_errors_quote_seconds(tmp_path, capsys, command):
+    argv = {"simulate": ["simulate", TWO_ROD_SI], "compare": ["compare", TWO_ROD_SI],
+            "atlas": ["atlas", TWO_ROD_SI, "--vary", "friction.mu=0:1:2"],
+            "fit": ["fit", "--model", TWO_ROD_SI, "--data", "paper:table1", "--free", "long.tau_x"]}[command]
+    expect_refusal([*argv, "--dt", "1", "--out", tmp_path / "o"], capsys, "--dt",
+                   "got dt=1 s, t_end=0.149649 s")
+
+
+@pytest.mark.parametrize("old,new,needle", [
+    ("dt = 1e-4 ", "dt = 1.0 ", "simulation.dt: must satisfy 0 < dt < t_end, got dt=1 s, t_end=0.149649 s"),
+    ("t_end = 0.1496488844", "t_end = -1.0", "simulation.t_end: must be > 0, got -1 s"),
+    ("engage_time = 0.04558840186", "engage_time = 0.2", "short.engage_time: must be < simulation.t_end, got 0.2 s"),
+    ("tau_f = 0.1026967946", "tau_f = 40.0", "long.tau_f: must be < tau_x (eq. 5: tau_x > tau_f), got tau_f=40 >= "
+                                             "tau_x=36.588"),
+    ("stiffness = 1018.138658  # N/m\ngap", "stiffness = -5.0\ngap", "long.stiffness: must be > 0 (eq. 5), got -5"),
+    ("gap = 0.0", "gap = -0.5", "long.gap: must be >= 0, got -0.5 m"),
+])
+def test_si_model_file_errors_quote_the_file_values(tmp_path, capsys, old, new, needle):
+    text = TWO_ROD_SI.read_text()
+    assert old in text
+    model = write(tmp_path, "si.toml", text.replace(old, new, 1))
+    expect_refusal(["simulate", model, "--out", tmp_path / "o"], capsys, needle)
+
+
+def test_fit_dt_is_in_the_model_file_units(tmp_path):
+    # the same step given in s to an SI file and dimensionless to its twin: the same fit
+    import dataclasses
+
+    import fraccrash as fc
+
+    si = fc.load_model(TWO_ROD_SI)
+    twin = write(tmp_path, "twin.toml", fc.dump_model(dataclasses.replace(si, units=None)))
+    docs = []
+    for model, dt in ((TWO_ROD_SI, 2e-4 * si.units.time), (twin, 2e-4)):
+        out = tmp_path / f"f{len(docs)}"
+        assert main(["fit", "--model", str(model), "--data", "paper:table2", "--free", "short.tau_x", "--starts",
+                     "1", "--dt", repr(dt), "--out", str(out)]) == 0
+        import json
+
+        docs.append(json.loads((out / "fit.json").read_text()))
+    assert docs[0]["dt"] == pytest.approx(2e-4, rel=1e-12) and docs[1]["dt"] == pytest.approx(2e-4, rel=1e-12)
+    assert docs[0]["params"]["short.tau_x"] == pytest.approx(docs[1]["params"]["short.tau_x"], rel=1e-9)
+
+
+# model file encodings
+def test_utf8_bom_is_accepted(tmp_path, capsys):
+    model = tmp_path / "bom.toml"
+    model.write_bytes(b"\xef\xbb\xbf" + ONE_ROD.read_bytes())
+    assert main(["simulate", str(model), "--dt", "1e-3", "--out", str(tmp_path / "o")]) == 0
+    assert (tmp_path / "o" / "summary.json").exists()
+
+
+def test_a_model_file_that_is_not_utf8_is_named(tmp_path, capsys):
+    model = write(tmp_path, "latin.toml", ONE_ROD.read_text().replace("# The paper's", "# Le modèle du"),
+                  encoding="utf-16")
+    expect_refusal(["simulate", model, "--out", tmp_path / "o"], capsys, str(model), "not UTF-8")
+
+
+# rod names whose columns would collide
+@pytest.mark.parametrize("second", ["long_N"])
+def test_colliding_rod_names_are_refused_at_load(tmp_path, capsys, second):
+    text = TWO_ROD.read_text().replace('name = "short"', f'name = "{second}"')
+    model = write(tmp_path, "collide.toml", text)
+    expect_refusal(["simulate", model, "--out", tmp_path / "o"], capsys, "rods.name", "f_long_N")
+    expect_refusal(["atlas", model, "--vary", "friction.mu=0:1:2", "--out", tmp_path / "a"], capsys, "rods.name")
+
+
+# crash-test files
+def _iso_mme_with_a_duplicated_code(tmp_path: Path) -> Path:
+    from fraccrash.pulse import iso_mme_files
+
+    t = np.arange(1200) * 1e-4
+    a = np.where(t < 0.08, -200 * np.sin(np.pi * t / 0.08), 0.0)
+    files = iso_mme_files(t, a, v0=10.0, mass=1000.0)
+    root = tmp_path / "test"
+    for rel, data in files.items():
+        p = root / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(data)
+    chn = next((root / "Channel").glob("*.chn"))
+    data = next((root / "Channel").glob("*.001"))
+    data.with_suffix(".002").write_bytes(data.read_bytes())
+    text = chn.read_text(encoding="iso-8859-1")
+    line = next(x for x in text.splitlines() if x.startswith("Name of channel 001"))
+    text = text.replace("Number of channels          :1", "Number of channels          :2")
+    text = text.replace(line, line + "\n" + line.replace("001", "002", 1))
+    chn.write_text(text, encoding="iso-8859-1")
+    return root
+
+
+def test_iso_mme_duplicated_channel_code_is_named(tmp_path, capsys):
+    root = _iso_mme_with_a_duplicated_code(tmp_path)
+    expect_refusal(["pulse", root, "--out", tmp_path / "o"], capsys, "listed twice", "channels 001 and 002")
+
+
+def test_a_late_t0_is_blamed_not_the_sign(tmp_path, capsys):
+    argv = commands(tmp_path)["pulse"]
+    line = expect_refusal([*argv, "--t0", "0.05", "--out", tmp_path / "o"], capsys, "--t0", "0.05 s")
+    assert "sign" not in line
+
+
+# -- what a shell user sees ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("argv,needle", [
+    (["reproduce", "--out", "/proc/x"], "--out"),
+    (["fit", "--model", str(TWO_ROD), "--data", "paper:table1", "--free", "long.tau_x", "--seed", "-1"], "--seed"),
+    (["atlas", str(TWO_ROD), "--vary", "friction.mu=0:1:2", "--scheduler", "notanaddress", "--out", "x"],
+     "--scheduler"),
+    (["stiff"], "overflowed"),
+])
+def test_in_a_subprocess_there_is_one_line_and_no_traceback(tmp_path, argv, needle):
+    if argv == ["stiff"]:
+        model = write(tmp_path.parent, "stiff.toml", ONE_ROD.read_text().replace("eps = 1.0", "eps = 1e200"))
+        argv = ["simulate", str(model), "--scheme", "paper", "--dt", "1e-3", "--out", "o"]
+    proc = subprocess.run([sys.executable, "-m", "fraccrash", *argv], capture_output=True, text=True, cwd=tmp_path,
+                          timeout=120)
+    assert proc.returncode == 2 and proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert list(tmp_path.iterdir()) == []
