@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_write
 from ..errors import InputError
 from .readers import Pulse, check_uniform
 
@@ -129,7 +130,7 @@ def write_files(folder: str | Path, files: Mapping[str, bytes]) -> Path:
     for rel, data in files.items():
         p = folder / rel
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_bytes(data)
+        atomic_write(p, data)
     return folder
 
 
@@ -146,5 +147,5 @@ def write_result_csv(result, path: str | Path) -> Path:
     u = result.units
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(pulse_csv_bytes(t, a, v0=u.v0, mass=u.mass))
+    atomic_write(path, pulse_csv_bytes(t, a, v0=u.v0, mass=u.mass))
     return path
