@@ -93,9 +93,9 @@ atomic_write({str(tmp_path / 'b.txt')!r}, b"3")
 
 def test_there_is_one_atomic_write_helper():
     src = ROOT / "src" / "fraccrash"
-    users = [p.relative_to(src).as_posix() for p in src.rglob("*.py")
-             if "mkstemp" in p.read_text() or "os.umask" in p.read_text()]
-    assert users == []
+    others = [p.relative_to(src).as_posix() for p in src.rglob("*.py")
+              if any(w in p.read_text() for w in ("mkstemp", "os.umask", ".write_bytes(", ".write_text("))]
+    assert others == []  # every output goes through fraccrash._files (the atlas's append-only log aside)
 
 
 @pytest.mark.parametrize("argv,head", [
