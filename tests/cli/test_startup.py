@@ -65,4 +65,4 @@ def test_one_line_when_kernels_compile(capsys):
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "compiling" in ln]
     if _output._ANNOUNCED and not lines:
         pytest.skip("announced earlier in this process")
-    assert lines == ["fraccrash: compiling the numerical kernels, first run only (about 10 s)..."]
+    assert lines == ["fraccrash: compiling the numerical kernels, first run only (10-20 s)..."]
