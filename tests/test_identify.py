@@ -7,6 +7,7 @@ checked against the Monte Carlo scatter of the estimates and against scipy's cur
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -222,8 +223,8 @@ def test_fit_cli_writes_json_png_and_a_loadable_model(tmp_path):
 def test_si_data_with_an_si_model_give_the_dimensionless_fit(tmp_path):
     si_model = tmp_path / "si.toml"
     si_model.write_text(open("examples/paper-two-rod-fractional-si.toml").read())
-    twin = tmp_path / "twin.toml"   # the same model, dimensionless (dump_model converts)
-    twin.write_text(dump_model(load_model(si_model)))
+    twin = tmp_path / "twin.toml"   # the same model, dimensionless (dump_model writes SI models as SI files)
+    twin.write_text(dump_model(dataclasses.replace(load_model(si_model), units=None)))
     csv_si = tmp_path / "table2_si.csv"
     csv_si.write_text(paper_file("table2", si=True))
     runs = []
@@ -234,3 +235,18 @@ def test_si_data_with_an_si_model_give_the_dimensionless_fit(tmp_path):
         runs.append(json.loads((out / "fit.json").read_text()))
     assert runs[0]["params"]["short.tau_x"] == pytest.approx(runs[1]["params"]["short.tau_x"], rel=1e-6)
     assert runs[0]["sse"] == pytest.approx(runs[1]["sse"], rel=1e-6)
+
+
+def test_a_negative_seed_is_an_input_error_not_a_numpy_traceback():
+    m = load_model("examples/paper-two-rod-fractional.toml")
+    with pytest.raises(InputError, match="seed: must be a whole number >= 0, got -1"):
+        fit(m, paper_data("table1"), ["long.tau_x"], seed=-1)
+
+
+def test_inert_free_names_are_errors_in_the_library_too():
+    m = load_model("examples/paper-two-rod-fractional.toml")
+    no_friction = dataclasses.replace(m, friction=Friction())
+    with pytest.raises(InputError, match="friction.mu has no effect"):
+        fit(no_friction, paper_data("table2"), ["friction.mu"])
+    with pytest.raises(InputError, match="short.gap has no effect: rod 'short' is engaged by engage_time"):
+        fit(m, paper_data("table2"), ["short.gap"])

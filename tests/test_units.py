@@ -50,3 +50,20 @@ def test_si_rod_rules(tmp_path):
     bad.write_text(text.replace("v0 = 9.722222222222221\n", ""))
     with pytest.raises(fc.InputError, match="units.v0: missing"):
         fc.load_model(bad)
+
+
+def test_si_rod_errors_name_stiffness_and_quote_si_values():
+    from fraccrash import InputError, model_from_dict
+
+    rod = {"name": "r", "alpha": 0.5, "tau_x": 2.0, "tau_f": 3.0, "stiffness": 1e5, "gap": 0.0}
+    doc = {"units": {"system": "SI", "mass": 1000.0, "v0": 10.0}, "simulation": {"t_end": 0.2, "dt": 1e-4},
+           "rods": [rod]}
+    with pytest.raises(InputError, match=r"r.tau_f: must be < tau_x .*got tau_f=3 >= tau_x=2$"):
+        model_from_dict(doc)
+    rod.update(tau_f=0.1, stiffness=0.0)
+    with pytest.raises(InputError, match=r"r.stiffness: must be > 0 \(eq. 5\), got 0$"):
+        model_from_dict(doc)
+    rod.update(stiffness=1e5)
+    doc["simulation"]["dt"] = 1.0
+    with pytest.raises(InputError, match=r"simulation.dt: .* got dt=1 s, t_end=0.2 s$"):
+        model_from_dict(doc)
