@@ -16,17 +16,6 @@ _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: 
                 EventKind.CAPTURE: ("tab:blue", "-."), EventKind.IMPACT_END: ("gray", "-")}
 
 
-def mark_events(ax, result: SimulationResult, label: bool = False) -> None:
-    """Vertical lines at the events (phase boundaries), optionally labelled."""
-    seen = set()
-    for ev in result.events:
-        color, ls = _EVENT_STYLE[ev.kind]
-        text = ev.kind.value + (f" ({ev.rod})" if ev.rod else "")
-        ax.axvline(ev.t, color=color, ls=ls, lw=0.8, alpha=0.8,
-                   label=text if label and text not in seen else None)
-        seen.add(text)
-
-
 # x and v have their own colours; forces take theirs from a palette that repeats neither them nor an event's
 X_COLOR = "tab:blue"
 V_COLOR = "tab:orange"
@@ -38,23 +27,19 @@ RUN_COLORS = ("tab:blue", "tab:orange", "tab:green", "black", "tab:gray", "golde
 """compare: one colour per run for x, v and the differences (forces use :data:`FORCE_COLORS`)."""
 
 
-def _event_legend(ax, result: SimulationResult, ts: float = 1.0, loc: str = "lower right") -> None:
-    """The event lines of ``result`` (times scaled by ``ts``) with their own legend on ``ax``."""
+def mark_events(ax, result: SimulationResult, legend: bool = False, ts: float = 1.0,
+                loc: str = "lower right") -> None:
+    """Vertical lines at the events of ``result`` (phase boundaries; times scaled by ``ts``), optionally
+    named in a legend of their own (kept beside any legend the axes get later)."""
     seen = {}
     for ev in result.events:
         color, ls = _EVENT_STYLE[ev.kind]
         text = ev.kind.value + (f" ({ev.rod})" if ev.rod else "")
         line = ax.axvline(ev.t * ts, color=color, ls=ls, lw=0.8, alpha=0.8)
         seen.setdefault(text, line)
-    if seen:
+    if legend and seen:
         leg = ax.legend(list(seen.values()), list(seen), loc=loc, fontsize=7, title="events", title_fontsize=7)
         ax.add_artist(leg)
-
-
-def _mark(ax, result: SimulationResult, ts: float = 1.0) -> None:
-    for ev in result.events:
-        color, ls = _EVENT_STYLE[ev.kind]
-        ax.axvline(ev.t * ts, color=color, ls=ls, lw=0.8, alpha=0.8)
 
 
 def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None = None):
@@ -75,10 +60,10 @@ def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None
         axes[2].plot(t, result.friction * fs, color=FRICTION_COLOR, lw=1, label="friction q")
     axes[2].set_ylabel("force [N]" if si else "force (dimensionless)")
     axes[2].set_xlabel("t [s]" if si else "t (dimensionless)")
-    _event_legend(axes[0], result, ts)
+    mark_events(axes[0], result, legend=True, ts=ts)
     for ax in axes:
         if ax is not axes[0]:
-            _mark(ax, result, ts)
+            mark_events(ax, result, ts=ts)
         ax.grid(alpha=0.3)
     axes[2].legend(loc="best", fontsize=8)
     step = f"dt={result.dt * ts:g} s" if si else f"dt={result.dt:g}"
@@ -115,10 +100,10 @@ def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bo
     axes[2].set_ylabel("rod forces [N]" if si else "rod forces")
     axes[3].set_ylabel(f"x - x[{labels[0]}]" + (" [m]" if si else ""))
     axes[3].set_xlabel("t [s]" if si else "t (dimensionless)")
-    _event_legend(axes[0], ref, ts, loc="upper left")
+    mark_events(axes[0], ref, legend=True, ts=ts, loc="upper left")
     for ax in axes:
         if ax is not axes[0]:
-            _mark(ax, ref, ts)
+            mark_events(ax, ref, ts=ts)
         ax.grid(alpha=0.3)
         if ax is not axes[1] and ax.get_legend_handles_labels()[1]:  # v has the same runs as x
             ax.legend(fontsize=7, loc="lower right" if ax is axes[0] else "best")

@@ -97,8 +97,10 @@ def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
     codes = _codes(table).reshape(spec.shape)
     point = spec.model_point()
     handles = _legend_handles(table)
-    head = (f"{title}: " if title else "") + (f"{spec.size} points, scheme {spec.scheme}, dt = {spec.dt:g}, "
-                                              f"t_end = {spec.t_end:g}")
+    u = spec.model.units
+    run = (f"dt = {spec.dt * u.time:g} s, t_end = {spec.t_end * u.time:g} s (parameters dimensionless)" if u
+           else f"dt = {spec.dt:g}, t_end = {spec.t_end:g}")
+    head = (f"{title}: " if title else "") + f"{spec.size} points, scheme {spec.scheme}, {run}"
     axes = spec.axes
     if len(axes) == 1:
         fig = _figure_1d(spec, table, codes, point, handles)

@@ -301,3 +301,16 @@ def check_finite_result(result, model) -> None:
                              f"scheme {result.scheme} overflowed: {name} is not finite from t = {t_bad:.6g}{u} "
                              f"(dt = {result.dt * scale:g}{u}); the parameters are outside the range it can "
                              f"integrate (stiffest rod {stiff.name!r}: {field} = {value:g}); nothing was written")
+
+
+def warm_up(model, scheme: str | None, dt: float | None = None, t_end: float | None = None) -> None:
+    """Compile the kernels in this process (with the notice) before worker processes start: the workers
+    then load them from numba's cache instead of each compiling its own copy, in silence."""
+    from ..errors import InputError
+    from ..simulate import simulate
+
+    announce_compilation()
+    try:
+        simulate(model, scheme=scheme, dt=dt, t_end=t_end)
+    except InputError:  # a base model the run settings do not admit: the workers will say so per point
+        pass

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from ..schemes import get_scheme
     from ..sweep import AtlasStore, check_scheduler_address, make_executor, make_spec, run_atlas
     from ._output import (announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
-                          write_outputs, wrote)
+                          warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
     # Everything that can be wrong with the input is checked before DIR is touched.
@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     AtlasStore(out, spec).check()
     bar = ProgressBar("atlas", unit="sim", enabled=not args.no_progress)
     announce_compilation()
+    if args.workers is not None and args.workers > 1:
+        warm_up(model, spec.scheme, spec.dt, spec.t_end)
     with make_executor(workers=args.workers, scheduler=args.scheduler) as handle:
         try:
             result = run_atlas(spec, out, executor=handle, batch_size=args.batch_size,

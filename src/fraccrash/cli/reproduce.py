@@ -152,19 +152,23 @@ def fig5(rep: Reproduction):
 
 def fig6(rep: Reproduction):
     """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
+    from ..plots import FORCE_COLORS, V_COLOR, mark_events
     from ..reproduce import T_END, two_rod_model
     from ..simulate import simulate
 
     plt = _plt()
     fig, (ax, axf) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     rep_fig = rep.paper_figures["reported"]
+    runs = []
     for model, style, label in ((two_rod_model(False), "-", "paper's parameters"),
                                 (rep.fits["phase1-fractional/stage2"].model, ":", "staged refit")):
         r = simulate(model, scheme=rep.scheme, dt=rep.dt, t_end=T_END + 2 * rep.dt)
-        ax.plot(r.t, r.v, ls=style, color="tab:blue", label=f"v, {label}")
-        axf.plot(r.t, r.forces["long"], ls="--" if style == "-" else (0, (1, 2)), color="tab:red",
+        runs.append(r)
+        ax.plot(r.t, r.v, ls=style, color=V_COLOR, label=f"v, {label}")
+        axf.plot(r.t, r.forces["long"], ls="--" if style == "-" else (0, (1, 2)), color=FORCE_COLORS[0],
                  label=f"f (longer rod), {label}")
-        axf.plot(r.t, r.forces["short"], ls=style, color="tab:green", label=f"p (shorter rod), {label}")
+        axf.plot(r.t, r.forces["short"], ls=style, color=FORCE_COLORS[1], label=f"p (shorter rod), {label}")
+    first = runs[0]
     ax.plot([T_END], [rep_fig["v_T"]], "k*", ms=10, label=f"paper: v(T) = {rep_fig['v_T']}")
     axf.plot([T_END], [rep_fig["f_long_T"]], "k*", ms=10, label=f"paper: f(T) = {rep_fig['f_long_T']}")
     ax.axhline(0, color="gray", lw=0.6)
@@ -172,6 +176,9 @@ def fig6(rep: Reproduction):
         a.axvline(rep_fig["T2"], color="gray", lw=0.6, ls=":")
     ax.set_title("Fig. 6(a): velocity of the block", fontsize=10)
     axf.set_title("Fig. 6(b): contact forces", fontsize=10)
+    # the events of the run with the paper's parameters, with their own legend (drawn before the curves')
+    mark_events(ax, first, legend=True, loc="center right")
+    mark_events(axf, first)
     _finish(ax, ylabel="v")
     _finish(axf, ylabel="force")
     return fig
@@ -183,10 +190,10 @@ FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig
 
 def run(args: argparse.Namespace) -> int:
     """Compute the reproduction and its figures, then write every file at once."""
-    from ..reproduce import DT, report_markdown
+    from ..reproduce import DT, report_markdown, two_rod_model
     from ..schemes import get_scheme
     from ._output import (announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
-                          positive_int, write_outputs, wrote)
+                          positive_int, warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
     out = check_out_dir(args.out, OUTPUTS, "reproduce")
@@ -194,10 +201,12 @@ def run(args: argparse.Namespace) -> int:
     check_seed(args.seed)
     positive_int("--jobs", args.jobs)
     announce_compilation()
+    workers = min(args.jobs, os.cpu_count() or 1)
+    if workers > 1:
+        warm_up(two_rod_model(False), scheme, DT)
     bar = ProgressBar("reproduce", unit="fit")
     try:
-        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=min(args.jobs, os.cpu_count() or 1),
-                        progress=bar.update)
+        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=workers, progress=bar.update)
     finally:
         bar.close()
     files = {"summary.json": json_bytes(rep.summary(), "summary.json"), "report.md": report_markdown(rep).encode()}
