@@ -1,15 +1,16 @@
-"""Figures. Every function returns a matplotlib Figure (Agg backend) and never shows or saves it."""
+"""Figures. Every function returns a :class:`matplotlib.figure.Figure` and never shows or saves it.
+
+The figures are made without pyplot, so that drawing one changes no global state (no backend is
+selected, no figure is registered): ``fig.savefig`` renders them with Agg.
+"""
 
 from __future__ import annotations
 
-import matplotlib
 import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .events import EventKind  # noqa: E402
-from .result import SimulationResult  # noqa: E402
+from .events import EventKind
+from .result import SimulationResult
 
 _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: ("black", ":"),
                 EventKind.SEPARATION: ("tab:red", "--"), EventKind.RECONTACT: ("tab:purple", "--"),
@@ -47,7 +48,8 @@ def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None
     si = result.units is not None if si is None else si
     u = result.units
     ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7.5, 8), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
     t = result.t * ts
     axes[0].plot(t, result.x * xs, color=X_COLOR)
     axes[0].set_ylabel("crush x [m]" if si else "x (dimensionless)")
@@ -82,7 +84,8 @@ def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bo
     si = ref.units is not None if si is None else si
     u = ref.units
     ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
-    fig, axes = plt.subplots(4, 1, figsize=(7.5, 10), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7.5, 10), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
     for k, (label, r) in enumerate(results.items()):
         ls = ["-", "--", ":", "-."][k % 4]
         color = RUN_COLORS[k % len(RUN_COLORS)]

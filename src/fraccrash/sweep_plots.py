@@ -11,12 +11,9 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -105,7 +102,8 @@ def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
     if len(axes) == 1:
         fig = _figure_1d(spec, table, codes, point, handles)
     elif len(axes) == 2:
-        fig, ax = plt.subplots(figsize=(8.8, 5.6), constrained_layout=True)
+        fig = Figure(figsize=(8.8, 5.6), layout="constrained")
+        ax = fig.subplots()
         _map(ax, spec, codes, axes[0], axes[1])
         if point is not None:
             inside = _inside(axes[0], point[axes[0].name]) and _inside(axes[1], point[axes[1].name])
@@ -125,8 +123,8 @@ def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
 def _figure_1d(spec, table, codes, point, handles):
     axis = spec.axes[0]
     v = axis.values()
-    fig, (top, mid, strip) = plt.subplots(3, 1, figsize=(8.8, 6.4), sharex=True, constrained_layout=True,
-                                          gridspec_kw={"height_ratios": [3, 3, 1]})
+    fig = Figure(figsize=(8.8, 6.4), layout="constrained")
+    top, mid, strip = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [3, 3, 1]})
     colors = [SCRIPT_COLORS[SCRIPT_ORDER[int(k)]] for k in codes]
     for ax, name, label in ((top, "max_crush", "max crush (dimensionless)"),
                             (mid, "t_final", "end of the run t_final\n(impact end, or t_end)")):
@@ -162,8 +160,9 @@ def _figure_3d(spec, codes, point, handles):
     picks = np.unique(np.round(np.linspace(0, a2.count - 1, min(a2.count, MAX_PANELS))).astype(int))
     ncols = min(4, picks.size)
     nrows = math.ceil(picks.size / ncols)
-    fig, grid = plt.subplots(nrows, ncols, figsize=(3.1 * ncols + 2.6, 2.8 * nrows + 0.6), squeeze=False,
-                             sharex=True, sharey=True, constrained_layout=True)
+    # at least 4.4 in tall: the legend (outside, upper right) must fit below the title
+    fig = Figure(figsize=(3.1 * ncols + 2.6, max(4.4, 2.8 * nrows + 0.6)), layout="constrained")
+    grid = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     nearest = None
     if point is not None and _inside(a2, point[a2.name]):
         nearest = int(picks[np.argmin(np.abs(v2[picks] - point[a2.name]))])
@@ -183,7 +182,7 @@ def _figure_3d(spec, codes, point, handles):
     if point is not None:
         if not marked:
             star = Line2D([], [], marker="*", ms=12, mfc="white", mec="black", ls="none")
-        star.set_label(_point_label(point, marked) + (" (nearest panel)" if marked else ""))
+        star.set_label((_point_label(point, marked) + (" (nearest panel)" if marked else "")).replace(", ", ",\n"))
         handles.append(star)
     note = f"{picks.size} of {a2.count} values of {a2.name} shown" if picks.size < a2.count else None
     fig.legend(handles=handles, loc="outside right upper", fontsize=8, title="impact script", title_fontsize=9,

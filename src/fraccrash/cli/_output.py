@@ -191,11 +191,11 @@ def figure_bytes(fig) -> bytes:
     """A figure as PNG bytes (the figure is closed)."""
     import io
 
-    import matplotlib.pyplot as plt
-
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=130)
-    plt.close(fig)
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None:  # a figure made through pyplot is registered there until closed
+        plt.close(fig)
     return buf.getvalue()
 
 
