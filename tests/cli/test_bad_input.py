@@ -59,6 +59,12 @@ def snapshot(root: Path) -> dict[str, str]:
     return out
 
 
+def errors_only(err: str) -> list[str]:
+    """stderr's lines without the one-time compilation notice (a run that fails after computing, on a cold
+    numba cache, is preceded by it: a status line, not part of the error)."""
+    return [ln for ln in err.strip().splitlines() if not ln.startswith("fraccrash: compiling the numerical")]
+
+
 def expect_refusal(argv: list[str], capsys, *needles: str, watch: Path | None = None) -> str:
     """Run the CLI, assert the bad-input contract, return the error line."""
     out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else None
@@ -72,7 +78,7 @@ def expect_refusal(argv: list[str], capsys, *needles: str, watch: Path | None = 
     captured = capsys.readouterr()
     assert code == 2, captured.err
     assert "Traceback" not in captured.err and captured.out == ""
-    lines = captured.err.strip().splitlines()
+    lines = errors_only(captured.err)
     assert len(lines) == 1, captured.err
     for needle in needles:
         assert needle in lines[0], lines[0]
@@ -354,6 +360,6 @@ def test_in_a_subprocess_there_is_one_line_and_no_traceback(tmp_path, argv, need
     proc = subprocess.run([sys.executable, "-m", "fraccrash", *argv], capture_output=True, text=True, cwd=tmp_path,
                           timeout=120)
     assert proc.returncode == 2 and proc.stdout == ""
-    lines = proc.stderr.strip().splitlines()
+    lines = errors_only(proc.stderr)
     assert len(lines) == 1 and needle in lines[0], proc.stderr
     assert list(tmp_path.iterdir()) == []

@@ -61,8 +61,15 @@ def test_one_line_when_kernels_compile(capsys):
     def fresh(a):  # a function no cache holds: calling it compiles
         return a + 1
 
-    assert fresh(1) == 2 and fresh(2.5) == 3.5  # two compilations, one line
+    try:
+        assert fresh(1) == 2 and fresh(2.5) == 3.5  # two compilations, one line
+    finally:
+        _output.end_compilation_notice()
+
+    @numba.njit
+    def after(a):  # compiled once the command has ended: no notice
+        return a - 1
+
+    assert after(1) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "compiling" in ln]
-    if _output._ANNOUNCED and not lines:
-        pytest.skip("announced earlier in this process")
     assert lines == ["fraccrash: compiling the numerical kernels, first run only (10-20 s)..."]

@@ -58,6 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fraccrash: interrupted", file=sys.stderr)
         return 130
+    finally:
+        from ._output import end_compilation_notice
+
+        end_compilation_notice()
 
 
 if __name__ == "__main__":  # pragma: no cover

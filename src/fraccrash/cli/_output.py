@@ -253,10 +253,12 @@ def positive_int(flag: str, value: int | None) -> None:
 
 # -- the numba compile notice ---------------------------------------------------------------------------
 _ANNOUNCED = False
+_LISTENER = None
 
 
 def announce_compilation(stream=None) -> None:
-    """Print one line on stderr when the numerical kernels start compiling (cache misses only)."""
+    """Print one line on stderr when the numerical kernels start compiling (cache misses only), once per
+    command: the listener stays until :func:`end_compilation_notice`."""
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return
     try:
@@ -275,9 +277,21 @@ def announce_compilation(stream=None) -> None:
         def on_end(self, ev) -> None:
             pass
 
-    if not getattr(announce_compilation, "_installed", False):
-        event.register("numba:compile", _Notice())
-        announce_compilation._installed = True
+    global _LISTENER, _ANNOUNCED
+    if _LISTENER is None:
+        _ANNOUNCED = False
+        _LISTENER = _Notice()
+        event.register("numba:compile", _LISTENER)
+
+
+def end_compilation_notice() -> None:
+    """Remove the listener of :func:`announce_compilation` (``main`` calls this when a command ends)."""
+    global _LISTENER
+    if _LISTENER is not None:
+        from numba.core import event
+
+        event.unregister("numba:compile", _LISTENER)
+        _LISTENER = None
 
 
 def check_finite_result(result, model) -> None:
