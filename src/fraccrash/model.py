@@ -257,10 +257,11 @@ def check_column_names(names) -> None:
 
 
 # -- how much memory a run needs ------------------------------------------------------------------------
-def run_memory(n_rods: int, steps: float) -> float:
+def run_memory(n_rods: int, steps: float, extra_per_step: float = 0.0) -> float:
     """Bytes a run of ``steps`` steps needs, estimated: 8 bytes x (14 + 6 per rod) per step (the kernel's
-    arrays, the result and its energy account; measured ~170-200 B/step for two rods with pt2)."""
-    return float(steps) * 8.0 * (14 + 6 * n_rods)
+    arrays, the result and its energy account; measured ~170-200 B/step for two rods with pt2), plus
+    ``extra_per_step`` (e.g. a caller's text output)."""
+    return float(steps) * (8.0 * (14 + 6 * n_rods) + extra_per_step)
 
 
 def available_memory() -> float | None:
@@ -287,14 +288,14 @@ def format_bytes(n: float) -> str:
 
 
 def check_run_memory(n_rods: int, dt: float, t_end: float, field: str = "dt",
-                     shown: tuple[float, float, str] | None = None) -> None:
+                     shown: tuple[float, float, str] | None = None, extra_per_step: float = 0.0) -> None:
     """Refuse a run whose estimated memory (:func:`run_memory`) exceeds what the machine has available.
 
     ``dt`` and ``t_end`` are dimensionless; ``shown`` = (dt, t_end, unit) as the user gave them, for the
     message.
     """
     steps = t_end / dt
-    need = run_memory(n_rods, steps)
+    need = run_memory(n_rods, steps, extra_per_step)
     have = available_memory()
     if have is not None and need > have:
         sdt, st, u = shown if shown is not None else (dt, t_end, "")

@@ -214,9 +214,11 @@ def time_unit(model) -> str:
     return " s" if model.units is not None else ""
 
 
-def run_overrides(args, model, scheme: str | None = None) -> tuple[float | None, float | None]:
+def run_overrides(args, model, text_columns: int = 0) -> tuple[float | None, float | None]:
     """(dt, t_end) from --dt / --t-end, checked in the model file's units, then made dimensionless
-    (None: not given). The memory the run needs is estimated and refused if it cannot fit."""
+    (None: not given). The memory the run needs is estimated and refused if it cannot fit; a command that
+    writes the trajectory as text gives its number of columns (~20 characters each, held three times while
+    the file is built)."""
     from ..model import check_run_memory
     from ..rheology import check_finite
 
@@ -232,7 +234,7 @@ def run_overrides(args, model, scheme: str | None = None) -> tuple[float | None,
     if not 0 < dt_user < t_end_user:
         raise InputError(flag_dt, f"must satisfy 0 < dt < t_end, got dt={dt_user:g}{u}, t_end={t_end_user:g}{u}")
     check_run_memory(len(model.rods), dt_user / scale, t_end_user / scale, field=flag_dt,
-                     shown=(dt_user, t_end_user, u))
+                     shown=(dt_user, t_end_user, u), extra_per_step=60.0 * text_columns)
     dt = None if args.dt is None else dt_user / scale
     t_end = None if getattr(args, "t_end", None) is None else t_end_user / scale
     return dt, t_end

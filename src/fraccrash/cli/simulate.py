@@ -33,7 +33,9 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     if args.scheme is not None:
         get_scheme(args.scheme)
-    dt, t_end = run_overrides(args, model)
+    rods = len(model.rods)
+    columns = (7 + rods) + ((5 + rods) if model.units is not None else 0)  # trajectory.csv
+    dt, t_end = run_overrides(args, model, text_columns=columns)
     announce_compilation()
     result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
     check_finite_result(result, model)
