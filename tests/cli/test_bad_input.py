@@ -363,3 +363,12 @@ def test_in_a_subprocess_there_is_one_line_and_no_traceback(tmp_path, argv, need
     lines = errors_only(proc.stderr)
     assert len(lines) == 1 and needle in lines[0], proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_an_unknown_scheme_names_the_flag(tmp_path, capsys, command):
+    if command == "pulse":
+        pytest.skip("pulse has no scheme")
+    argv = commands(tmp_path)[command]
+    flag = "--schemes" if command == "compare" else "--scheme"
+    expect_refusal([*argv, flag, "rk4", "--out", tmp_path / "o"], capsys, f"{flag}: unknown scheme 'rk4'")

@@ -330,3 +330,14 @@ def warm_up(model, scheme: str | None, dt: float | None = None, t_end: float | N
         simulate(model, scheme=scheme, dt=dt, t_end=t_end)
     except InputError:  # a base model the run settings do not admit: the workers will say so per point
         pass
+
+
+def check_scheme(name: str | None, flag: str = "--scheme") -> str | None:
+    """A scheme flag names a registered scheme (the error names the flag); None passes (the default)."""
+    if name is None:
+        return None
+    from ..schemes import SCHEMES
+
+    if name not in SCHEMES:
+        raise InputError(flag, f"unknown scheme {name!r} (one of {', '.join(sorted(SCHEMES))})")
+    return name

@@ -42,9 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from .. import sweep_plots
     from ..modelfile import load_model
-    from ..schemes import get_scheme
     from ..sweep import AtlasStore, check_scheduler_address, make_executor, make_spec, run_atlas
-    from ._output import (announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
+    from ._output import (check_scheme, announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
                           warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
@@ -55,8 +54,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler, probe_timeout=None)  # the form, before the model is read
     model = load_model(args.model)
-    if args.scheme is not None:
-        get_scheme(args.scheme)
+    check_scheme(args.scheme)
     dt, t_end = run_overrides(args, model)
     spec = make_spec(model, args.vary, args.log, scheme=args.scheme, dt=dt, t_end=t_end)
     AtlasStore(out, spec).check()

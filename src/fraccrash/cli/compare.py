@@ -29,10 +29,9 @@ def run(args: argparse.Namespace) -> int:
     from .. import plots
     from ..errors import InputError
     from ..modelfile import load_model
-    from ..schemes import get_scheme
     from ..simulate import simulate
-    from ._output import (announce_compilation, check_finite_result, check_out_dir, figure_bytes, json_bytes,
-                          run_overrides, time_unit, write_outputs, wrote)
+    from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, figure_bytes,
+                          json_bytes, run_overrides, time_unit, write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "compare")
     model = load_model(args.model)
@@ -42,8 +41,7 @@ def run(args: argparse.Namespace) -> int:
     if not schemes:
         raise InputError("--schemes", "give at least one scheme name")
     for s in schemes:
-        if s not in get_scheme_names():
-            raise InputError("--schemes", f"unknown scheme {s!r} (one of {', '.join(get_scheme_names())})")
+        check_scheme(s, "--schemes")
     if args.dt is None:
         steps_user = [model.simulation.dt * scale]
     else:
@@ -56,7 +54,6 @@ def run(args: argparse.Namespace) -> int:
     announce_compilation()
     results = {}
     for scheme in schemes:
-        get_scheme(scheme)
         for h in steps_user:
             label = scheme if len(steps_user) == 1 else f"{scheme} dt={h:g}{u}"
             results[label] = r = simulate(model, scheme=scheme, dt=h / scale)
@@ -80,8 +77,3 @@ def run(args: argparse.Namespace) -> int:
     wrote("compare", names, out, f"{len(results)} runs")
     return 0
 
-
-def get_scheme_names() -> list[str]:
-    from ..schemes import SCHEMES
-
-    return sorted(SCHEMES)

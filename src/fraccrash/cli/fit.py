@@ -208,15 +208,14 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..identify import NRMSE_DEFINITION, fit
     from ..modelfile import dump_model, load_model
-    from ..schemes import get_scheme
-    from ._output import (announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
+    from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
                           positive_int, run_overrides, write_outputs, wrote)
     from ._progress import ProgressBar
 
     out = check_out_dir(args.out, OUTPUTS, "fit")
     check_seed(args.seed)
     positive_int("--starts", args.starts)
-    get_scheme(args.scheme)
+    check_scheme(args.scheme)
     model = load_model(args.model)
     free = [s.strip() for s in args.free.split(",") if s.strip()]
     if not free:

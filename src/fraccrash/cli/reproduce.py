@@ -191,13 +191,12 @@ FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig
 def run(args: argparse.Namespace) -> int:
     """Compute the reproduction and its figures, then write every file at once."""
     from ..reproduce import DT, report_markdown, two_rod_model
-    from ..schemes import get_scheme
-    from ._output import (announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
+    from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
                           positive_int, warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
     out = check_out_dir(args.out, OUTPUTS, "reproduce")
-    scheme = get_scheme(args.scheme).name
+    scheme = check_scheme(args.scheme)
     check_seed(args.seed)
     positive_int("--jobs", args.jobs)
     announce_compilation()

@@ -24,15 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from .. import plots
     from ..modelfile import load_model
-    from ..schemes import get_scheme
     from ..simulate import simulate
-    from ._output import (announce_compilation, check_finite_result, check_out_dir, csv_bytes, figure_bytes,
-                          json_bytes, run_overrides, write_outputs, wrote)
+    from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, csv_bytes,
+                          figure_bytes, json_bytes, run_overrides, write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "simulate")
     model = load_model(args.model)
-    if args.scheme is not None:
-        get_scheme(args.scheme)
+    check_scheme(args.scheme)
     rods = len(model.rods)
     columns = (7 + rods) + ((5 + rods) if model.units is not None else 0)  # trajectory.csv
     dt, t_end = run_overrides(args, model, text_columns=columns)
