@@ -365,10 +365,8 @@ def test_in_a_subprocess_there_is_one_line_and_no_traceback(tmp_path, argv, need
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c != "pulse"])  # pulse runs no scheme
 def test_an_unknown_scheme_names_the_flag(tmp_path, capsys, command):
-    if command == "pulse":
-        pytest.skip("pulse has no scheme")
     argv = commands(tmp_path)[command]
     flag = "--schemes" if command == "compare" else "--scheme"
     expect_refusal([*argv, flag, "rk4", "--out", tmp_path / "o"], capsys, f"{flag}: unknown scheme 'rk4'")
