@@ -66,7 +66,11 @@ def check_out_dir(out: str | Path, owned: Collection[str] = (), command: str = "
 
 def _check_contents(directory: Path, shown: Path, owned: set[str], command: str) -> None:
     foreign, blocked = [], []
-    for entry in sorted(os.scandir(directory), key=lambda e: e.name):
+    try:
+        entries = sorted(os.scandir(directory), key=lambda e: e.name)
+    except OSError as exc:
+        raise InputError("--out", f"{shown} cannot be listed ({exc.strerror or exc.__class__.__name__})") from None
+    for entry in entries:
         if is_temporary(entry.name):
             continue
         if entry.is_dir(follow_symlinks=False):
