@@ -14,11 +14,19 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
+# the compared models, copied from fraccrash.pulse.comparison.CANDIDATES so that --help imports nothing heavy
+# (tests/cli/test_startup.py checks the copy)
+CANDIDATE_NAMES = ("one rod, Kelvin-Voigt", "one rod, standard Zener", "one rod, fractional Zener",
+                   "two rods, Kelvin-Voigt", "two rods, standard Zener", "two rods, fractional Zener")
 
-from ..errors import InputError
-from ..rheology import check_finite
-from ._output import check_out_dir, csv_bytes, figure_bytes, json_bytes, write_outputs
+
+def _slug(name: str) -> str:
+    return name.replace(",", "").replace(" ", "-").lower()
+
+
+OUTPUTS = ("comparison.json", "comparison.csv", "fits.png", "force_crush.png",
+           *(f"fitted-{_slug(n)}.toml" for n in CANDIDATE_NAMES))
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,21 +45,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _slug(name: str) -> str:
-    return name.replace(",", "").replace(" ", "-").lower()
-
-
 def run(args: argparse.Namespace) -> int:
     """Check everything, fit the six models, then write every output at once."""
+    import numpy as np
+
+    from ..errors import InputError
     from ..modelfile import dump_model
     from ..pulse import metrics_of, process
     from ..pulse.comparison import compare_models
     from ..pulse.figures import comparison_figure, force_crush_comparison_figure
     from ..pulse.fitdata import fit_units
+    from ..rheology import check_finite
     from ..units import SIUnits
+    from ._output import (announce_compilation, check_out_dir, check_seed, csv_bytes, figure_bytes, json_bytes,
+                          positive_int, write_outputs, wrote)
     from .pulse import _cfc, read_args_pulse
 
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, OUTPUTS, "compare-models")
+    check_seed(args.seed)
     cfc = _cfc(args.cfc)
     v0 = None if args.v0 is None else check_finite("--v0", args.v0)
     mass = None if args.mass is None else check_finite("--mass", args.mass)
@@ -59,8 +70,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--v0", f"must be > 0, got {v0:g}")
     if mass is not None and mass <= 0:
         raise InputError("--mass", f"must be > 0, got {mass:g}")
-    if args.starts < 1:
-        raise InputError("--starts", f"must be >= 1, got {args.starts}")
+    positive_int("--starts", args.starts)
     spacing = check_finite("--spacing-ms", args.spacing_ms)
     if spacing <= 0:
         raise InputError("--spacing-ms", f"must be > 0, got {spacing:g}")
@@ -83,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"fit {i}/{total} {name}: RMSE {rmse:.4f} m/s, AICc {r.aicc:.1f}, k = {len(r.free)} ({sec:.1f} s)",
               file=sys.stderr, flush=True)
 
+    announce_compilation()
     comp = compare_models(processed, metrics, units, spacing_s=spacing * 1e-3, starts=args.starts, seed=args.seed,
                           on_fit=on_fit)
     table = comp.table()
@@ -98,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
             "k": np.array([r["k"] for r in table]), "n": np.array([r["n"] for r in table]),
             "rmse_m_s": np.array([r["rmse_m_s"] for r in table]), "aicc": np.array([r["aicc"] for r in table]),
             "delta_aicc": np.array([r["delta_aicc"] for r in table]), "mu": np.array([r["mu"] for r in table])}
-    files = {"comparison.json": json_bytes(doc), "comparison.csv": csv_bytes(cols),
+    files = {"comparison.json": json_bytes(doc, "comparison.json"), "comparison.csv": csv_bytes(cols, "comparison.csv"),
              "fits.png": figure_bytes(comparison_figure(comp)),
              "force_crush.png": figure_bytes(force_crush_comparison_figure(comp, processed, metrics, m))}
     for f in comp.fits:
@@ -106,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
                   f"# RMSE {f.rmse_si:.6g} m/s, AICc {f.result.aicc:.6g}; dimensionless, v0 = {units.v0:g} m/s, "
                   f"g = {units.g:g} m/s^2, m = {units.mass:g} kg\n")
         files[f"fitted-{_slug(f.name)}.toml"] = (header + dump_model(f.result.model)).encode()
-    write_outputs(out, files)
+    names = write_outputs(out, files, OUTPUTS)
     width = max(len(r["model"]) for r in table)
     print(f"{'model':<{width}}  {'k':>2}  {'RMSE m/s':>9}  {'AICc':>8}  {'dAICc':>7}  {'mu':>6}")
     for r in table:
@@ -114,4 +125,5 @@ def run(args: argparse.Namespace) -> int:
               f"{r['mu']:>6.3g}")
     for line in metrics.warnings():
         print(f"fraccrash: warning: {line}", file=sys.stderr)
+    wrote("compare-models", names, out, f"best: {comp.best.name}")
     return 0

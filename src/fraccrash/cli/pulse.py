@@ -13,13 +13,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import InputError
-from ..pulse.figures import force_crush_figure, pulse_figure
-from ..pulse.metrics import metrics_of
-from ..pulse.processing import AUTO, CFC_CLASSES, DEFAULT_CFC, process
-from ..pulse.readers import UNIT_NAMES, read_pulse
-from ..rheology import check_finite
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+from ._names import AUTO, CFC_CLASSES, DEFAULT_CFC, UNIT_NAMES
+
+OUTPUTS = ("metrics.json", "processing.json", "pulse.png", "force_crush.png")
+"""The files this command owns in --out."""
 
 
 def add_pulse_options(g, *, v0_help: str, mass_help: str) -> None:
@@ -39,6 +36,8 @@ def add_pulse_options(g, *, v0_help: str, mass_help: str) -> None:
 
 def read_args_pulse(args: argparse.Namespace, path: str):
     """Read the pulse a command's arguments name (every reading rule checked here)."""
+    from ..pulse.readers import read_pulse
+
     return read_pulse(path, channel=args.channel, unit=args.unit, time_column=args.time_column,
                       time_unit=args.time_unit, value_column=args.value_column)
 
@@ -57,6 +56,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _cfc(text: str) -> int | str | None:
     """--cfc value -> class number, None for unfiltered, or AUTO."""
+    from ..errors import InputError
+
     if str(text).strip().lower() == AUTO:
         return AUTO
     if str(text).strip().lower() in ("none", "0", "off"):
@@ -85,7 +86,14 @@ def processing_info(pulse, processed, metrics, mass_given: bool) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Read, process, compute, then write every output at once (bad input leaves no directory)."""
-    out = check_out_dir(args.out)
+    from ..errors import InputError
+    from ..pulse.figures import force_crush_figure, pulse_figure
+    from ..pulse.metrics import metrics_of
+    from ..pulse.processing import process
+    from ..rheology import check_finite
+    from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs, wrote
+
+    out = check_out_dir(args.out, OUTPUTS, "pulse")
     cfc = _cfc(args.cfc)
     v0 = None if args.v0 is None else check_finite("--v0", args.v0)
     mass = None if args.mass is None else check_finite("--mass", args.mass)
@@ -99,10 +107,12 @@ def run(args: argparse.Namespace) -> int:
     metrics = metrics_of(processed, mass=mass)
     info = processing_info(pulse, processed, metrics, mass is not None)
     title = Path(args.file).name
-    files = {"metrics.json": json_bytes(metrics.as_dict()), "processing.json": json_bytes(info),
+    files = {"metrics.json": json_bytes(metrics.as_dict(), "metrics.json"),
+             "processing.json": json_bytes(info, "processing.json"),
              "pulse.png": figure_bytes(pulse_figure(processed, metrics, title=title)),
              "force_crush.png": figure_bytes(force_crush_figure(processed, metrics, title=title))}
-    write_outputs(out, files)
+    names = write_outputs(out, files, OUTPUTS)
     for line in metrics.warnings():
         print(f"fraccrash: warning: {line}", file=sys.stderr)
+    wrote("pulse", names, out)
     return 0

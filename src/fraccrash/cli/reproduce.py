@@ -11,18 +11,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
-import time
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
+    from ..model import Model
+    from ..reproduce import Reproduction
 
-from ..data import paper_data
-from ..identify import model_displacement
-from ..model import Model
-from ..reproduce import DT, T1, T_END, Reproduction, one_rod_model, report_markdown, reproduce, two_rod_model
-from ..schemes import get_scheme
-from ..simulate import simulate
-from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs
+OUTPUTS = ("summary.json", "report.md", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
+"""The files this command owns in --out."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,26 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-class _Progress:
-    """Progress on stderr: a self-updating line on a terminal, one line per fit otherwise."""
+def reproduce(**kwargs) -> Reproduction:
+    """:func:`fraccrash.reproduce.reproduce`, imported when called."""
+    from ..reproduce import reproduce as _reproduce
 
-    def __init__(self) -> None:
-        self.t0 = time.perf_counter()
-        self.tty = sys.stderr.isatty()
-
-    def __call__(self, done: int, total: int, label: str) -> None:
-        el = time.perf_counter() - self.t0
-        if self.tty:
-            bar = "#" * int(24 * done / total)
-            end = "\n" if done >= total else ""
-            print(f"\r\033[Kreproduce [{bar:<24}] {done}/{total} {el:5.1f}s {label}", end=end, file=sys.stderr,
-                  flush=True)
-        else:
-            print(f"reproduce: {done}/{total} fits ({el:.1f} s) {label}", file=sys.stderr, flush=True)
-
-    def note(self, text: str) -> None:
-        """A line of status after the fits."""
-        print(f"reproduce: {text} ({time.perf_counter() - self.t0:.1f} s)", file=sys.stderr, flush=True)
+    return _reproduce(**kwargs)
 
 
 # -- figures in the paper's layout ----------------------------------------------------------------------
@@ -71,6 +52,10 @@ def _plt():
 
 
 def _curve(model: Model, t_max: float, scheme: str, dt: float):
+    import numpy as np
+
+    from ..identify import model_displacement
+
     tt = np.linspace(0.0, t_max, 500)
     return tt, model_displacement(model, tt, scheme=scheme, dt=dt)[0]
 
@@ -89,6 +74,9 @@ def _finish(ax, xlabel="t", ylabel="x") -> None:
 
 def fig3(rep: Reproduction):
     """Fig. 3: one rod on all data."""
+    from ..data import paper_data
+    from ..reproduce import T_END, one_rod_model
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
     c = rep.cases[0]
@@ -106,6 +94,11 @@ def fig3(rep: Reproduction):
 
 def fig4(rep: Reproduction):
     """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly."""
+    import numpy as np
+
+    from ..data import paper_data
+    from ..reproduce import T1, two_rod_model
+
     plt = _plt()
     fig, (ax, axd) = plt.subplots(2, 1, figsize=(6.5, 6.5), constrained_layout=True, sharex=True,
                                   gridspec_kw={"height_ratios": [3, 2]})
@@ -136,6 +129,9 @@ def fig4(rep: Reproduction):
 
 def fig5(rep: Reproduction):
     """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases."""
+    from ..data import paper_data
+    from ..reproduce import T1, T_END, two_rod_model
+
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True, sharey=True)
     for ax, classical, key, tag in ((axes[0], False, "phase1-fractional/stage2", "(a) fractional Zener"),
@@ -156,16 +152,23 @@ def fig5(rep: Reproduction):
 
 def fig6(rep: Reproduction):
     """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
+    from ..plots import FORCE_COLORS, V_COLOR, mark_events
+    from ..reproduce import T_END, two_rod_model
+    from ..simulate import simulate
+
     plt = _plt()
     fig, (ax, axf) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     rep_fig = rep.paper_figures["reported"]
+    runs = []
     for model, style, label in ((two_rod_model(False), "-", "paper's parameters"),
                                 (rep.fits["phase1-fractional/stage2"].model, ":", "staged refit")):
         r = simulate(model, scheme=rep.scheme, dt=rep.dt, t_end=T_END + 2 * rep.dt)
-        ax.plot(r.t, r.v, ls=style, color="tab:blue", label=f"v, {label}")
-        axf.plot(r.t, r.forces["long"], ls="--" if style == "-" else (0, (1, 2)), color="tab:red",
+        runs.append(r)
+        ax.plot(r.t, r.v, ls=style, color=V_COLOR, label=f"v, {label}")
+        axf.plot(r.t, r.forces["long"], ls="--" if style == "-" else (0, (1, 2)), color=FORCE_COLORS[0],
                  label=f"f (longer rod), {label}")
-        axf.plot(r.t, r.forces["short"], ls=style, color="tab:green", label=f"p (shorter rod), {label}")
+        axf.plot(r.t, r.forces["short"], ls=style, color=FORCE_COLORS[1], label=f"p (shorter rod), {label}")
+    first = runs[0]
     ax.plot([T_END], [rep_fig["v_T"]], "k*", ms=10, label=f"paper: v(T) = {rep_fig['v_T']}")
     axf.plot([T_END], [rep_fig["f_long_T"]], "k*", ms=10, label=f"paper: f(T) = {rep_fig['f_long_T']}")
     ax.axhline(0, color="gray", lw=0.6)
@@ -173,6 +176,9 @@ def fig6(rep: Reproduction):
         a.axvline(rep_fig["T2"], color="gray", lw=0.6, ls=":")
     ax.set_title("Fig. 6(a): velocity of the block", fontsize=10)
     axf.set_title("Fig. 6(b): contact forces", fontsize=10)
+    # the events of the run with the paper's parameters, with their own legend (drawn before the curves')
+    mark_events(ax, first, legend=True, loc="center right")
+    mark_events(axf, first)
     _finish(ax, ylabel="v")
     _finish(axf, ylabel="force")
     return fig
@@ -184,19 +190,27 @@ FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig
 
 def run(args: argparse.Namespace) -> int:
     """Compute the reproduction and its figures, then write every file at once."""
-    out = check_out_dir(args.out)
-    scheme = get_scheme(args.scheme).name
-    if args.jobs < 1:
-        from ..errors import InputError
+    from ..reproduce import DT, report_markdown, two_rod_model
+    from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
+                          positive_int, warm_up, write_outputs, wrote)
+    from ._progress import ProgressBar
 
-        raise InputError("--jobs", f"must be >= 1, got {args.jobs}")
-    progress = _Progress()
-    rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=min(args.jobs, os.cpu_count() or 1),
-                    progress=progress)
-    files = {"summary.json": json_bytes(rep.summary()), "report.md": report_markdown(rep).encode()}
+    out = check_out_dir(args.out, OUTPUTS, "reproduce")
+    scheme = check_scheme(args.scheme)
+    check_seed(args.seed)
+    positive_int("--jobs", args.jobs)
+    announce_compilation()
+    workers = min(args.jobs, os.cpu_count() or 1)
+    if workers > 1:
+        warm_up(two_rod_model(False), scheme, DT)
+    bar = ProgressBar("reproduce", unit="fit")
+    try:
+        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=workers, progress=bar.update)
+    finally:
+        bar.close()
+    files = {"summary.json": json_bytes(rep.summary(), "summary.json"), "report.md": report_markdown(rep).encode()}
     for name, make in FIGURES.items():
         files[name] = figure_bytes(make(rep))
-    progress.note("figures done")
-    write_outputs(out, files)
-    progress.note(f"wrote {', '.join(files)} to {out}/")
+    names = write_outputs(out, files, OUTPUTS)
+    wrote("reproduce", names, out)
     return 0

@@ -118,6 +118,10 @@ def _iso_channels(tree: _Tree, chan_files: list[str]) -> dict[str, str]:
             if num not in data_files:
                 raise InputError("", f"channel {num} ({code}) listed in {tree.label(chn[0])} has no data file",
                                  tree.source)
+            if code.upper() in out:
+                raise InputError(tree.label(chn[0]), f"channel code {code} is listed twice (channels "
+                                 f"{out[code.upper()].rsplit('.', 1)[1]} and {num}): each channel code must be "
+                                 "unique", tree.source)
             out[code.upper()] = data_files[num]
         if "number of channels" in first:
             declared = first["number of channels"].strip()
