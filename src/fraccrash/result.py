@@ -18,11 +18,26 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def cumulative_work(force: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """W(t_n) = integral of force dx along the trajectory (trapezoidal rule), W(0) = 0."""
+def cumulative_work(force: np.ndarray, x: np.ndarray, force_left: np.ndarray | None = None) -> np.ndarray:
+    """W(t_n) = integral of force dx along the trajectory (trapezoidal rule), W(0) = 0.
+
+    ``force_left`` holds the left limits at the nodes where the force jumps (a Kelvin-Voigt rod's
+    contact): the interval [t_n, t_{n+1}] then uses force[n] and force_left[n + 1], so a jump at a node
+    adds no spurious half of f_jump times the step's dx.
+    """
     w = np.zeros_like(x, dtype=float)
     if x.size > 1:
-        w[1:] = np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(x))
+        right = force[1:] if force_left is None else force_left[1:]
+        w[1:] = np.cumsum(0.5 * (force[:-1] + right) * np.diff(x))
+    return w
+
+
+def friction_work(q: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """W_q(t_n) = integral of q dx with q[n] acting on [t_n, t_{n+1}] (Coulomb friction is constant
+    while the block slides): non-decreasing whenever friction opposes the motion."""
+    w = np.zeros_like(x, dtype=float)
+    if x.size > 1:
+        w[1:] = np.cumsum(q[:-1] * np.diff(x))
     return w
 
 
@@ -85,6 +100,8 @@ class SimulationResult:
     """Why the integration stopped (a sentence)."""
     units: SIUnits | None = None
     """SI scales, when the model had them."""
+    forces_left: Mapping[str, np.ndarray] | None = None
+    """Left limits of the rod forces at the nodes, where a force jumps (see :func:`cumulative_work`)."""
     energy: EnergyAccount = field(init=False)
     """Energy account over time."""
 
@@ -96,8 +113,9 @@ class SimulationResult:
         object.__setattr__(self, "events", tuple(self.events))
         ke = 0.5 * self.v**2
         ke0 = 0.5  # v(0) = 1 exactly (eq. 9)
-        rods = {k: cumulative_work(f, self.x) for k, f in self.forces.items()}
-        wq = cumulative_work(self.friction, self.x)
+        left = self.forces_left or {}
+        rods = {k: cumulative_work(f, self.x, left.get(k)) for k, f in self.forces.items()}
+        wq = friction_work(self.friction, self.x)
         residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
         object.__setattr__(self, "energy", EnergyAccount(
             kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),

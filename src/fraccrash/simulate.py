@@ -31,4 +31,6 @@ def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None
     return SimulationResult(scheme=method.name, dt=settings.dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
                             forces={n: raw.forces[i] for i, n in enumerate(names)}, friction=raw.friction,
                             phase=phase_labels(raw.phase), events=raw.events,
-                            script=classify(raw.events, names), status=raw.status, units=model.units)
+                            script=classify(raw.events, names), status=raw.status, units=model.units,
+                            forces_left=None if raw.forces_left is None else
+                            {n: raw.forces_left[i] for i, n in enumerate(names)})

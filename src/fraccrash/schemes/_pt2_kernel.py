@@ -30,12 +30,19 @@ ST_NODE_OVERFLOW = 4
 
 KIND_ZENER = 0
 KIND_KV = 1
+KIND_ZENER1 = 2
+
+GRADE_FLOOR = 1e-9
+RHO_TRAP = 1e3
+RHO_EXP = 1e4
+"""The finest graded step, relative to dt: a layer thinner than this is integrated inside one step."""
 
 # event candidate types inside a step
 _C_CONTACT = 0
 _C_SEPARATION = 1
 _C_RECONTACT = 2
 _C_STOP = 3
+_C_STOP0 = 4     # a stop in a step that starts at v = 0 (slip from rest): psi = -s v / tau
 
 
 @njit
@@ -114,13 +121,71 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
 
 
 @njit
+def _relax_moments(rho):
+    """M_k = int_0^1 rho exp(-rho (1 - w)) w^k dw for k = 0, 1, 2 (stable for every rho > 0)."""
+    if rho < 0.5:
+        # M_k = rho k! sum_j (-rho)^j / (j + k + 1)!
+        m0 = -math.expm1(-rho)
+        s1 = 0.0
+        s2 = 0.0
+        term1 = 0.5         # (-rho)^j / (j + 2)!
+        term2 = 1.0 / 6.0   # (-rho)^j / (j + 3)!
+        for j in range(30):
+            s1 += term1
+            s2 += term2
+            term1 *= -rho / (j + 3.0)
+            term2 *= -rho / (j + 4.0)
+            if abs(term1) < 1e-18 * abs(s1):
+                break
+        return m0, rho * s1, 2.0 * rho * s2
+    m0 = -math.expm1(-rho)
+    m1 = 1.0 - m0 / rho
+    m2 = 1.0 - 2.0 * m1 / rho
+    return m0, m1, m2
+
+
+@njit
+def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
+    """(A, B) with f_{n+1} = A y_{n+1} + B for a standard (alpha = 1) Zener rod over a step tau.
+
+    In contact, the relaxation f + tau_f f' = eps (y + tau_x y') is integrated exactly within the step
+    for the compression the trapezoidal mechanics implies: y' linear from y'_n = v_n to
+    y'_{n+1} = 2 (y_{n+1} - y_n)/tau - y'_n, y quadratic (an exponential integrator: L-stable and exact
+    for any tau / tau_f, so an unresolved layer tau_f << tau is neither switched to another law nor left
+    ringing; as tau / tau_f -> infinity it tends to the Kelvin-Voigt law f = eps (y + tau_x y')).
+    Separated (f = 0 at the step's start; the step ends at re-contact at the latest), the same ODE by the
+    trapezoidal rule: the free end relaxes by the trapezoidal rule for y' = -y / tau_x.
+
+    The trapezoidal rule is also used in contact while rho = tau / tau_f <= RHO_TRAP: together with the
+    trapezoidal mechanics it is the trapezoidal rule of the whole linear system, whose error constant is
+    far smaller there; between RHO_TRAP and RHO_EXP the two (A, B) are blended by a C^1 smoothstep in
+    log rho, so the result stays continuous in tau_f and dt.
+    """
+    den = tf + 0.5 * tau
+    At = ep * (tx + 0.5 * tau) / den
+    Bt = (f0 * (tf - 0.5 * tau) - ep * (tx - 0.5 * tau) * y0) / den
+    rho = tau / tf
+    if not in_contact or rho <= RHO_TRAP:
+        return At, Bt
+    e = math.exp(-rho)
+    m0, m1, m2 = _relax_moments(rho)
+    Ae = ep * (m2 + 2.0 * tx * m1 / tau)
+    Be = e * f0 + ep * (y0 * (m0 - m2 - 2.0 * tx * m1 / tau) + yd0 * (tau * (m1 - m2) + tx * (m0 - 2.0 * m1)))
+    if rho >= RHO_EXP:
+        return Ae, Be
+    u = math.log(rho / RHO_TRAP) / math.log(RHO_EXP / RHO_TRAP)
+    b = u * u * (3.0 - 2.0 * u)
+    return (1.0 - b) * At + b * Ae, (1.0 - b) * Bt + b * Be
+
+
+@njit
 def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
     """One tentative step of size tau from node n (nothing committed). Returns (x1, v1, a1).
 
     Packed arrays (few arguments keep the call cheap): nodes = (t, x, v, a); rp[i] = (kind, ka,
-    1/Gamma(ka), no-memory, tau_x, tau_f, eps, g_i, y_n, uniform weights x4); ri[i] = (engaged, start,
+    1/Gamma(ka), no-memory, tau_x, tau_f, eps, g_i, y_n, uniform weights x4, f_n, contact_n); ri[i] = (engaged, start,
     merged index, sort slot, K); soe = (lambda, w, U, w exp(-2 lambda h)); mem = (m left, m right);
-    wk = (A, B, breakpoint, f, y, m, free-end gap) of the step.
+    wk = (A, B, breakpoint, f, y, m, free-end gap) of the step. rp[i, 13:15] = (f, in contact) at node n.
     """
     R = rp.shape[0]
     t = nodes[0]
@@ -135,9 +200,13 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
     for i in range(R):
         if ri[i, 0] == 0:
             continue
-        H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
         tx = rp[i, 4]
         ep = rp[i, 6]
+        if rp[i, 0] == 2.0:
+            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn, rp[i, 13], rp[i, 14] != 0.0)
+            bp[i] = rp[i, 7] - B[i] / A[i]
+            continue
+        H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
         if rp[i, 0] == 0.0:
             den = rp[i, 5] + c0
             A[i] = ep * (tx + c0) / den
@@ -190,7 +259,9 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
             wk[3, i] = 0.0
             y = bp[i] - g
         wk[4, i] = y
-        if rp[i, 0] == 0.0:
+        if rp[i, 0] == 2.0:
+            wk[5, i] = 0.0
+        elif rp[i, 0] == 0.0:
             wk[5, i] = rp[i, 6] * y - wk[3, i]
         else:
             wk[5, i] = 2.0 * (y - rp[i, 8]) / tau - mR[i, n]
@@ -203,7 +274,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
 
 
 @njit
-def _psi(ctype, rod, s, x1, v1, gap, o_gap):
+def _psi(ctype, rod, s, x1, v1, gap, o_gap, tau):
     """Event functions, normalised so that the event has happened when psi > 0."""
     if ctype == _C_CONTACT:
         return x1 - gap[rod]
@@ -211,17 +282,21 @@ def _psi(ctype, rod, s, x1, v1, gap, o_gap):
         return -o_gap[rod]
     if ctype == _C_RECONTACT:
         return o_gap[rod]
+    if ctype == _C_STOP0:
+        return -s * v1 / tau
     return -s * v1
 
 
 @njit
 def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga, nomem, trel,
             mu, friction_mode, use_soe, n_direct, grade_theta, grade_ratio,
-            lam, wts, Ks, nodes, f, q, phase, ev_t, ev_kind, ev_rod):
+            lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
     ``nodes`` (4, cap) receives t, x, v, a; q, phase and f (rods, cap) too, up to the returned last
-    index. Returns (last index, number of events, status).
+    index; ``fl`` (rods, cap) the left limits of the forces at the nodes (they differ from f where a
+    Kelvin-Voigt force jumps, at a contact or re-contact). q[n] is the friction acting on [t_n, t_{n+1}].
+    Returns (last index, number of events, status).
     """
     R = alpha.size
     cap = nodes.shape[1]
@@ -238,7 +313,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     soe[1] = wts
     U = soe[2]
     uni_ew2 = soe[3]
-    rp = np.zeros((R, 13))
+    rp = np.zeros((R, 15))
     ri = np.zeros((R, 5), dtype=np.int64)
     wk = np.zeros((7, R))
     for i in range(R):
@@ -305,6 +380,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     q_now = mu * s if activated else 0.0
     for i in range(R):
         f[i, 0] = 0.0
+        fl[i, 0] = 0.0
         if (not math.isnan(gap[i]) and gap[i] <= 0.0) or (not math.isnan(engage_time[i]) and engage_time[i] <= 0.0):
             engaged[i] = 1
             contact[i] = True
@@ -312,16 +388,18 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             gref[i] = 0.0
             if kind[i] == KIND_KV:
                 mR[i, 0] = v[0]
-                if nomem[i]:
+                if nomem[i] and kind[i] == KIND_KV:
                     f[i, 0] = eps[i] * tau_x[i] * v[0]
             nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_CONTACT, i)
             if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                 gr_on[i] = True
-                gr_step[i] = max(grade_theta * trel[i], 1e-6 * h)
+                gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                 gr_next[i] = gr_step[i]
     F0 = 0.0
     for i in range(R):
         F0 += f[i, 0]
+        rp[i, 13] = f[i, 0]
+        rp[i, 14] = 1.0 if contact[i] else 0.0
     q[0] = q_now
     a[0] = -(F0 + q_now)
     phase[0] = PH_APPROACH if ever_contact else PH_FREE
@@ -369,11 +447,18 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             c_rod[nc] = -1
             c_psi0[nc] = -s * v[n]
             nc += 1
+        elif not stuck and -s * a[n] < 0.0:
+            # the step starts at rest and slips along s: the block may stop again inside it (near the
+            # stick threshold the rods relax within the first step); -s v / tau -> -s a_n < 0 as tau -> 0
+            c_type[nc] = _C_STOP0
+            c_rod[nc] = -1
+            c_psi0[nc] = -s * a[n]
+            nc += 1
         best = tau
         best_c = -1
         immediate = -1
         for c in range(nc):
-            p1 = _psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap)
+            p1 = _psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap, tau)
             p0 = c_psi0[c]
             if p1 > 0.0 and p0 <= 0.0:
                 if p0 == 0.0:
@@ -392,7 +477,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     if not (cpt > lo and cpt < hi):
                         cpt = 0.5 * (lo + hi)
                     xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
-                    fc = _psi(c_type[c], c_rod[c], s, xc, vc, gap, o_gap)
+                    fc = _psi(c_type[c], c_rod[c], s, xc, vc, gap, o_gap, cpt)
                     if fc > 0.0:
                         hi = cpt
                         fhi = fc
@@ -430,18 +515,20 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 ycur[i] = 0.0
                 mL[i, n] = 0.0
                 mR[i, n] = v[n] if kind[i] == KIND_KV else 0.0
-                if nomem[i]:
+                if nomem[i] and kind[i] == KIND_KV:
                     f[i, n] = eps[i] * tau_x[i] * v[n]
                     a[n] -= f[i, n]
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_CONTACT, i)
             gapn[i] = 0.0
+            rp[i, 13] = f[i, n]
+            rp[i, 14] = 1.0 if contact[i] else 0.0
             continue
         if best_c >= 0:
             tau = best
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
         for c in range(nc):
-            c_hit[c] = (c == best_c) or (_psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap) > 0.0
+            c_hit[c] = (c == best_c) or (_psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap, tau) > 0.0
                                          and c_psi0[c] <= 0.0)
         # -- commit node n + 1 ----------------------------------------------------------------------
         n1 = n + 1
@@ -452,6 +539,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         q[n1] = q_now
         for i in range(R):
             f[i, n1] = o_f[i]
+            fl[i, n1] = o_f[i]
             if engaged[i]:
                 mL[i, n1] = o_m[i]
                 mR[i, n1] = o_m[i]
@@ -481,7 +569,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 mL[i, n1] = 0.0
                 mR[i, n1] = v[n1] if kind[i] == KIND_KV else 0.0
                 f[i, n1] = 0.0
-                if nomem[i]:
+                if nomem[i] and kind[i] == KIND_KV:
                     f[i, n1] = eps[i] * tau_x[i] * v[n1]
                     changed = True
                 for l in range(Kmax):
@@ -489,7 +577,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CONTACT, i)
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                     gr_on[i] = True
-                    gr_step[i] = max(grade_theta * trel[i], 1e-6 * h)
+                    gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
         stop_hit = False
         for c in range(nc):
@@ -507,13 +595,13 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if kind[i] == KIND_KV:
                     mR[i, n1] = v[n1]        # y' jumps to the block velocity: right-hand value
                     if nomem[i]:
-                        f[i, n1] = eps[i] * (ycur[i] + tau_x[i] * v[n1])
+                        f[i, n1] = eps[i] * (ycur[i] + tau_x[i] * v[n1])  # the Kelvin-Voigt jump
                         changed = True
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                     gr_on[i] = True
-                    gr_step[i] = max(grade_theta * trel[i], 1e-6 * h)
+                    gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
-            elif c_type[c] == _C_STOP:
+            elif c_type[c] == _C_STOP or c_type[c] == _C_STOP0:
                 stop_hit = True
         F = 0.0
         for i in range(R):
@@ -550,7 +638,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 for i in range(R):
                     if engaged[i] and contact[i] and trel[i] >= 0.0 and grade_theta * trel[i] < h:
                         gr_on[i] = True
-                        gr_step[i] = max(grade_theta * trel[i], 1e-6 * h)
+                        gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                         gr_next[i] = t[n1] + gr_step[i]
         elif stuck and ever_contact:
             # a rod engaged while the block rests before any contact: it stays (|F| = 0 <= mu)
@@ -577,6 +665,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             n = n1
             break
         phase[n1] = phase_code(any_contact, approach_ended)
+        for i in range(R):
+            rp[i, 13] = f[i, n1]
+            rp[i, 14] = 1.0 if contact[i] else 0.0
         # -- fast memory: fold intervals older than h into the exponential modes -----------------------
         if use_soe:
             for i in range(R):

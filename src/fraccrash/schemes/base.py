@@ -48,13 +48,17 @@ class RawTrajectory:
     forces: np.ndarray
     """Rod forces, shape (rods, n)."""
     friction: np.ndarray
-    """Friction force q (positive opposes forward motion), shape (n,)."""
+    """Friction force q (positive opposes forward motion), shape (n,): q[n] acts on [t_n, t_{n+1}]
+    (Coulomb friction is constant while the block slides; while it sticks x does not move)."""
     phase: np.ndarray
     """Phase code per step, index into :data:`fraccrash.events.PHASES`."""
     events: tuple[Event, ...]
     """Events in time order."""
     status: str
     """Why the integration stopped."""
+    forces_left: np.ndarray | None = None
+    """Left limits of the rod forces at the nodes, shape (rods, n), where a force jumps at a node (a
+    Kelvin-Voigt rod's contact); None: the forces are continuous at every node."""
 
 
 class Scheme(ABC):

@@ -88,18 +88,16 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rods = model.rods
     R = len(rods)
     alpha, tau_x, tau_f, eps, gap, eng = rod_arrays(model)
-    # A relaxation layer thinner than the finest graded step (0.1 t_r < 1e-6 dt, e.g. tau_f = 1e-20 as a
-    # fit probes the Kelvin-Voigt bound) cannot be resolved; the trapezoidal rule would leave the force
-    # ringing around zero (contact chatter). Such a rod is integrated in its limit tau_f -> 0, eq. (8)
-    # with tau_f = 0: the two differ only inside that layer.
-    unresolved = (tau_f > 0.0) & (grade_theta * tau_f ** (1.0 / alpha) < 1e-6 * dt)
-    kind = np.where((tau_f > 0.0) & ~unresolved, K.KIND_ZENER, K.KIND_KV).astype(np.int64)
+    # Every rod is integrated with its own law. tau_f > 0, alpha = 1: the exact relaxation within the step
+    # (KIND_ZENER1); tau_f > 0, alpha < 1: the product-trapezoidal integral form (KIND_ZENER); tau_f = 0:
+    # the Kelvin-Voigt derivative form (KIND_KV). No rod is switched to another law (issue 9).
+    kind = np.where(tau_f > 0.0, np.where(alpha == 1.0, K.KIND_ZENER1, K.KIND_ZENER), K.KIND_KV).astype(np.int64)
     ka = np.where(kind == K.KIND_ZENER, alpha, 1.0 - alpha)
     # Kelvin-Voigt with 1 - alpha < 1e-10: I^(1-alpha) is the identity to that accuracy (and its kernel
-    # could not be compressed): the alpha = 1 form
-    nomem = (kind == K.KIND_KV) & (1.0 - alpha < 1e-10)
+    # could not be compressed): the alpha = 1 form. The alpha = 1 Zener rod has no memory either.
+    nomem = ((kind == K.KIND_KV) & (1.0 - alpha < 1e-10)) | (kind == K.KIND_ZENER1)
     rga = np.array([0.0 if nm else 1.0 / math.gamma(k) for k, nm in zip(ka, nomem)])
-    trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k == K.KIND_ZENER) else -1.0)
+    trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k != K.KIND_KV) else -1.0)
                      for r, k in zip(rods, kind)])
     use_soe = memory == "soe"
     soes = [None if nm else soe_kernel(float(k), dt * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
@@ -120,6 +118,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         nodes = np.zeros((4, cap))
         q = np.zeros(cap)
         f = np.zeros((R, cap))
+        fl = np.zeros((R, cap))
         phase = np.zeros(cap, dtype=np.int8)
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
@@ -127,7 +126,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
                                       float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
                                       int(n_direct), float(grade_theta), float(grade_ratio),
-                                      lam, wts, Ks, nodes, f, q, phase, ev_t, ev_kind, ev_rod)
+                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
@@ -135,7 +134,8 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     t, x, v, a = nodes
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t[:m].copy(), x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(), forces=f[:, :m].copy(),
-                         friction=q[:m].copy(), phase=phase[:m].copy(), events=events, status=STATUS[status])
+                         forces_left=fl[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
+                         events=events, status=STATUS[status])
 
 
 @register_scheme
