@@ -70,6 +70,111 @@ class EnergyAccount:
                 "friction": float(self.friction[-1]), "residual": float(self.residual[-1])}
 
 
+FORCE_TOL = 1e-12
+"""Relative tolerance (to the largest rod force) of the force checks."""
+FRICTION_TOL = 1e-9
+"""Negative friction work allowed, relative to the initial kinetic energy (rounding and root location)."""
+CAPTURE_TOL = 1e-9
+"""Relative tolerance of the static condition |F| <= mu at a capture."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """One physics invariant of a run: the measured value against its threshold."""
+
+    name: str
+    """Identifier (a key of summary.json's ``invariants.checks``)."""
+    value: float
+    """The measured quantity (dimensionless; see :class:`Invariants` for each definition)."""
+    threshold: float
+    """The largest admissible value."""
+    rule: str
+    """What the invariant says, in words."""
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.value <= self.threshold)
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "threshold": self.threshold, "ok": self.ok, "rule": self.rule}
+
+
+@dataclass(frozen=True)
+class Invariants:
+    """The physics a run must respect, checked on every result (issue 9).
+
+    * ``negative_force``: -min f_i / max f_i over every rod and node (rods only push);
+    * ``force_while_separated``: max |f_i| / max f_i at nodes where rod i is not in contact (before its
+      contact, between a separation and the next re-contact);
+    * ``friction_along_motion``: -sum of min(0, q_n (x_{n+1} - x_n)) / KE(0) (friction never pushes the
+      block along its motion; it is constant on each step, see :func:`friction_work`);
+    * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
+    * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
+      threshold is the scheme's ``energy_tolerance``);
+    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu).
+    """
+
+    checks: tuple[Check, ...]
+    """Every check, in the order above."""
+
+    @property
+    def ok(self) -> bool:
+        """True when every invariant holds."""
+        return all(c.ok for c in self.checks)
+
+    @property
+    def violations(self) -> tuple[str, ...]:
+        """One sentence per violated invariant."""
+        return tuple(f"{c.name}: {c.rule} ({c.value:.3g} > {c.threshold:.3g})" for c in self.checks if not c.ok)
+
+    def as_dict(self) -> dict:
+        """The record written to summary.json."""
+        return {"ok": self.ok, "violations": list(self.violations),
+                "checks": {c.name: c.as_dict() for c in self.checks}}
+
+
+def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarray], friction: np.ndarray,
+                     events: tuple[Event, ...], energy: EnergyAccount, mu: float | None,
+                     energy_tolerance: float) -> Invariants:
+    """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
+    ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
+    fmax = max([float(np.max(f)) for f in forces.values()] + [1e-300])
+    fmin = min([float(np.min(f)) for f in forces.values()] + [0.0])
+    sep = 0.0
+    for name, f in forces.items():
+        out = np.zeros(t.size, dtype=bool)         # nodes where the rod is out of contact
+        t_sep = -np.inf                            # out of contact until the first contact
+        for ev in events:
+            if ev.rod != name:
+                continue
+            if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT) and t_sep is not None:
+                out |= (t > t_sep) & (t < ev.t)
+                t_sep = None
+            elif ev.kind is EventKind.SEPARATION and t_sep is None:
+                t_sep = ev.t
+        if t_sep is not None:
+            out |= t > t_sep
+        if np.any(out):
+            sep = max(sep, float(np.max(np.abs(f[out]))))
+    dwq = friction[:-1] * np.diff(x)
+    along = float(-np.sum(np.minimum(dwq, 0.0))) / ke0
+    wneg = max([0.0] + [float(-np.min(w)) for w in energy.rods.values()]) / ke0
+    created = max(0.0, float(-np.min(energy.residual))) / ke0
+    cap = 0.0
+    if mu is not None and any(e.kind is EventKind.CAPTURE for e in events):
+        F = sum(float(f[-1]) for f in forces.values())
+        cap = max(0.0, (abs(F) - mu) / max(mu, 1.0))
+    return Invariants(checks=(
+        Check("negative_force", max(0.0, -fmin) / fmax, FORCE_TOL, "rod forces are >= 0"),
+        Check("force_while_separated", sep / fmax, FORCE_TOL, "a rod out of contact carries no force"),
+        Check("friction_along_motion", along, FRICTION_TOL, "friction never acts along the motion"),
+        Check("rod_work_negative", wneg, energy_tolerance, "rods are passive: the work done on each is >= 0"),
+        Check("energy_created", created, energy_tolerance,
+              "no energy is created beyond the scheme's error (residual / KE(0))"),
+        Check("capture_outside_friction_cone", cap, CAPTURE_TOL, "a capture needs |sum f| <= mu"),
+    ))
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """A simulation of one model by one scheme. All arrays are read-only and dimensionless."""
@@ -102,8 +207,14 @@ class SimulationResult:
     """SI scales, when the model had them."""
     forces_left: Mapping[str, np.ndarray] | None = None
     """Left limits of the rod forces at the nodes, where a force jumps (see :func:`cumulative_work`)."""
+    mu: float | None = None
+    """The friction bound of the model (for the capture check); None: not checked."""
+    energy_tolerance: float = 1e-9
+    """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     energy: EnergyAccount = field(init=False)
     """Energy account over time."""
+    invariants: Invariants = field(init=False)
+    """The physics invariants checked on this run; a violation is also stated in ``status``."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -120,6 +231,11 @@ class SimulationResult:
         object.__setattr__(self, "energy", EnergyAccount(
             kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
             friction=_frozen(wq), residual=_frozen(residual)))
+        inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
+                               self.energy_tolerance)
+        object.__setattr__(self, "invariants", inv)
+        if not inv.ok and "invariant violated" not in self.status:
+            object.__setattr__(self, "status", f"{self.status}; invariant violated: " + "; ".join(inv.violations))
 
     # -- derived figures ------------------------------------------------------------------------------
     @property
@@ -154,7 +270,8 @@ class SimulationResult:
         out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.status,
                "events": [e.as_dict() for e in self.events],
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
-               "forces_final": self.forces_final, "energy": self.energy.final()}
+               "forces_final": self.forces_final, "energy": self.energy.final(),
+               "invariants": self.invariants.as_dict()}
         if self.units is not None:
             u = self.units
             out["si"] = {"mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g,

@@ -15,7 +15,9 @@ def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None
 
     Keyword arguments override the model file's ``[simulation]`` settings; ``scheme=None`` takes the
     model file's scheme, else the library default. Times are dimensionless. The run stops at ``t_end``
-    or when the impact ends (capture or separation), whichever comes first.
+    or when the impact ends (capture or separation), whichever comes first. The physics invariants are
+    checked on every run (``result.invariants``); a violation is stated in ``result.status`` and in
+    the summary, never hidden.
     """
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
@@ -33,4 +35,5 @@ def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None
                             phase=phase_labels(raw.phase), events=raw.events,
                             script=classify(raw.events, names), status=raw.status, units=model.units,
                             forces_left=None if raw.forces_left is None else
-                            {n: raw.forces_left[i] for i, n in enumerate(names)})
+                            {n: raw.forces_left[i] for i, n in enumerate(names)},
+                            mu=model.friction.mu, energy_tolerance=method.energy_tolerance)

@@ -18,7 +18,12 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    inside the step or taken at grid points.
 5. The scheme prints nothing and keeps no state between calls: calling ``integrate`` twice with the same
    arguments gives the same arrays.
-6. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere.
+6. Set ``energy_tolerance``: the largest energy created (minus the energy residual, relative to the
+   initial kinetic energy) that the scheme's own error can produce on an admissible run; a larger one is
+   reported as an invariant violation (:class:`~fraccrash.result.Invariants`). ``friction[n]`` is the
+   friction acting on [t_n, t_{n+1}]; a scheme whose forces jump at nodes returns their left limits in
+   ``forces_left``.
+7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere.
 """
 
 from __future__ import annotations
@@ -67,6 +72,7 @@ class Scheme(ABC):
     name: str = ""
     order: float = 0.0
     description: str = ""
+    energy_tolerance: float = 1e-9
 
     @abstractmethod
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:

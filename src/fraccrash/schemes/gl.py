@@ -53,6 +53,7 @@ class GLScheme(Scheme):
     name = "gl"
     order = 1.0
     description = "first-order Grünwald-Letnikov, consistent memory per rod, events inside the step"
+    energy_tolerance = 0.1  # first order: the residual of healthy runs is up to ~25 dt (2.3e-3 measured at dt = 1e-4)
 
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:
         return run_gl_family(model, dt, t_end, paper=False)

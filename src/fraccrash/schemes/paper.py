@@ -31,6 +31,7 @@ class PaperScheme(Scheme):
     name = "paper"
     order = 1.0
     description = "the paper's algorithm as printed: eqs. (23)-(27), (32), (33), (36); events on the grid"
+    energy_tolerance = 0.1  # as gl
 
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:
         return run_gl_family(model, dt, t_end, paper=True)
