@@ -6,6 +6,7 @@ SI models (with ``[units]``) also get ``metrics.json``, the crash metrics of ``f
 from __future__ import annotations
 
 import argparse
+import sys
 
 from .. import plots
 from ..modelfile import load_model
@@ -27,6 +28,8 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     dt, t_end = run_overrides(args, model)
     result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
+    for violation in result.invariants.violations:   # also in summary.json and result.status
+        print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)
     files = {"trajectory.csv": csv_bytes(result.columns()), "summary.json": json_bytes(result.summary()),
              "trajectory.png": figure_bytes(plots.trajectory_figure(result, title=model.name))}
     if model.units is not None:
