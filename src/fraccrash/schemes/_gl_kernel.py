@@ -35,6 +35,24 @@ from ..fractional.weights import gl_weights_into, history_sum
 
 
 @njit
+def _record_ordered(ev_t, ev_kind, ev_rod, count, t, kind, rod, last):
+    """Record an event no earlier than what must precede it: a rod's event not before that rod's previous
+    event (its contact), a block event (approach end, capture, impact end) not before any recorded event.
+
+    Interpolated times inside one step can otherwise invert the causal order (a separation before the
+    rod's own contact at an engage_time inside the step, a capture before a later rod's contact).
+    ``last`` holds each rod's last event time and, at index -1, the latest of all.
+    """
+    if rod >= 0:
+        t = max(t, last[rod])
+        last[rod] = t
+    else:
+        t = max(t, last[last.size - 1])
+    last[last.size - 1] = max(last[last.size - 1], t)
+    return _record(ev_t, ev_kind, ev_rod, count, t, kind, rod)
+
+
+@njit
 def _coulomb(vstar, h, mu, on):
     """Implicit set-valued friction (14): returns (v_{n+1/2}, q_n, stuck)."""
     if not on:
@@ -80,6 +98,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
     vc = np.zeros(R)
     gref = np.zeros(R)
     prev_trial = np.zeros(R)
+    last_ev = np.full(R + 1, -np.inf)       # last event time per rod, and of all (index R)
 
     nev = 0
     x[0] = 0.0
@@ -141,7 +160,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                     start[i] = n - 1
                     tc[i] = (n - 1) * h
                     vc[i] = 0.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t_contact, EV_CONTACT, i)
+                nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, t_contact, EV_CONTACT, i, last_ev)
         # -- rod forces ---------------------------------------------------------------------------
         F = 0.0
         for i in range(R):
@@ -166,7 +185,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 if trial < 0.0 and loaded[i]:
                     gone[i] = True
                     contact[i] = False
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, t, EV_SEPARATION, i)
+                    nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, t, EV_SEPARATION, i, last_ev)
                     continue
                 fi = trial
                 y = xn - gref[i]
@@ -176,14 +195,14 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 if not contact[i]:
                     contact[i] = True
                     te = t - h * trial / (trial - prev_trial[i]) if trial > prev_trial[i] else t
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, te, EV_RECONTACT, i)
+                    nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_RECONTACT, i, last_ev)
             else:
                 fi = 0.0
                 y = -B / A[i]
                 if contact[i]:
                     contact[i] = False
                     te = t - h * trial / (trial - prev_trial[i]) if trial < prev_trial[i] else t
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, te, EV_SEPARATION, i)
+                    nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_SEPARATION, i, last_ev)
             prev_trial[i] = trial
             if fi > 0.0:
                 loaded[i] = True
@@ -208,7 +227,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 t_ae = t_rest
             else:
                 t_ae = t - 0.5 * h + h * vm / (vm - vnew)
-            nev = _record(ev_t, ev_kind, ev_rod, nev, t_ae, EV_APPROACH_END, -1)
+            nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, t_ae, EV_APPROACH_END, -1, last_ev)
             if friction_mode == FR_AFTER_APPROACH and not activated:
                 activated = True
                 if not paper:
@@ -227,15 +246,15 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
         for i in range(R):
             any_contact = any_contact or contact[i]
         if stick and vm == 0.0 and ever_contact:
-            nev = _record(ev_t, ev_kind, ev_rod, nev, t_rest, EV_CAPTURE, -1)
-            nev = _record(ev_t, ev_kind, ev_rod, nev, t_rest, EV_IMPACT_END, -1)
+            nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, t_rest, EV_CAPTURE, -1, last_ev)
+            nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, t_rest, EV_IMPACT_END, -1, last_ev)
             phase[n] = PH_CAPTURE
             status = ST_CAPTURE
             last = n
             break
         if approach_ended and ever_contact and not any_contact:
             te = ev_t[nev - 1] if nev > 0 and nev <= ev_t.size else t
-            nev = _record(ev_t, ev_kind, ev_rod, nev, te, EV_IMPACT_END, -1)
+            nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_IMPACT_END, -1, last_ev)
             phase[n] = PH_SEPARATED
             status = ST_SEPARATION
             last = n
