@@ -30,10 +30,18 @@ def test_energy_terms_have_the_right_signs():
     r = fc.simulate(model, dt=1e-4, t_end=0.3)
     e = r.energy
     assert e.initial_kinetic == 0.5
-    # friction only dissipates (the trapezoidal rule mixes q = 0 and q = -mu in the one step at T2)
-    after = r.t[1:] > r.event_time("approach-end") + 2 * r.dt
-    assert np.all(np.diff(e.friction)[after] >= -1e-15) and e.friction[-1] > 0
+    # friction only dissipates, at every step (q[n] is the friction of [t_n, t_{n+1}]; issue 9)
+    assert np.all(np.diff(e.friction) >= -1e-15) and e.friction[-1] > 0
     assert e.kinetic[-1] == 0.0  # captured
     summary = r.summary()["energy"]
     total = summary["kinetic"] + sum(summary["absorbed"].values()) + summary["friction"] + summary["residual"]
     assert total == pytest.approx(0.5, abs=1e-12)
+
+
+def test_pt2_energy_account_closes_to_rounding():
+    """Trapezoidal mechanics with trapezoidal work integrals conserve KE + sum W + W_q exactly."""
+    for example in ("paper-two-rod-fractional.toml", "paper-two-rod-classical.toml", "paper-one-rod.toml"):
+        model = fc.load_model(EXAMPLES / example).with_values({"friction.mu": 3.0})
+        r = fc.simulate(model, dt=1e-4, t_end=0.3)
+        assert np.abs(r.energy.residual).max() < 1e-12, example
+        assert r.invariants.checks[4].name == "energy_created" and r.invariants.checks[4].value < 1e-12
