@@ -116,3 +116,47 @@ def test_unresolvable_layer_fractional_against_laplace(alpha, tau_f):
         errs.append(np.max(np.abs(CubicHermiteSpline(r.t, r.x, r.v)(tt) - ref)))
     p = np.polyfit(np.log(steps), np.log(errs), 1)[0]
     assert 1.8 <= p <= 2.4, (p, errs)
+
+
+@pytest.mark.parametrize("alpha", [0.5, 0.8, 0.999])
+def test_fractional_kelvin_voigt_order_two_on_the_graded_mesh(alpha):
+    """tau_f = 0, alpha < 1: f ~ (t - t_c)^(1 - alpha); the graded mesh t_c + T (k/M)^r restores order 2
+    (without it the order is 2 - alpha: 1.49, 1.20, 1.00 measured). Reference: Laplace inversion of
+    X(s) = 1/(s^2 + eps (1 + tau_x s^alpha))."""
+    tt = np.array([0.005, 0.02, 0.05, 0.1])
+    ref = np.array([float(one_rod_laplace(t, alpha, 1.0, 20.0, 0.0, degree=120)) for t in tt])
+    m = one_rod(alpha, tau_x=20.0, tau_f=0.0, eps=1.0, t_end=0.12)
+    steps = [4e-4, 2e-4, 1e-4, 5e-5]
+    errs = []
+    for dt in steps:
+        r = fc.simulate(m, dt=dt)
+        assert r.invariants.ok
+        errs.append(np.max(np.abs(CubicHermiteSpline(r.t, r.x, r.v)(tt) - ref)))
+    p = np.polyfit(np.log(steps), np.log(errs), 1)[0]
+    assert 1.8 <= p <= 2.3, (p, errs)
+    assert errs[-1] < 5e-8
+
+
+def test_slow_separation_crossing_kelvin_voigt():
+    """alpha = 1, tau_f = 0 (tau_x = 90.9724, eps = 1.364): the force reaches zero with slope ~1e-4. The
+    force is eps (x + tau_x v) at every node (no ringing), and the separation time converges at order 2
+    to the closed form (roots of s^2 + eps tau_x s + eps; 30-digit root finding)."""
+    import mpmath as mp
+
+    tx, eps = 90.9724, 1.364
+    with mp.workdps(30):
+        e, t_x = mp.mpf(eps), mp.mpf(tx)
+        d = mp.sqrt((e * t_x) ** 2 - 4 * e)
+        s1, s2 = (-e * t_x + d) / 2, (-e * t_x - d) / 2
+        f = lambda t: (s1 * mp.e ** (s1 * t) - s2 * mp.e ** (s2 * t)) * t_x + mp.e ** (s1 * t) - mp.e ** (s2 * t)
+        t_sep = float(mp.findroot(f, 0.1504))
+    m = Model(rods=(Rod("r0", 1.0, tx, 0.0, eps, gap=0.0),), simulation=Simulation(t_end=0.699, dt=1e-4))
+    steps = [4e-4, 2e-4, 1e-4]
+    errs = []
+    for dt in steps:
+        r = fc.simulate(m, dt=dt)
+        k = r.t < r.event_time("separation")
+        assert np.max(np.abs(r.forces["r0"][k] - eps * (r.x[k] + tx * r.v[k]))) < 1e-12
+        errs.append(abs(r.event_time("separation") - t_sep))
+    assert np.polyfit(np.log(steps), np.log(errs), 1)[0] > 1.8, errs
+    assert errs[-1] < 2.5e-6

@@ -34,6 +34,8 @@ KIND_ZENER1 = 2
 
 GRADE_FLOOR = 1e-9
 RHO_TRAP = 1e3
+KV_GRADE_T = 0.01
+"""Length of the algebraically graded mesh t_k = t_c + T (k/M)^r after a fractional Kelvin-Voigt contact."""
 RHO_EXP = 1e4
 """The finest graded step, relative to dt: a layer thinner than this is integrated inside one step."""
 
@@ -270,7 +272,36 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         return x1, 0.0, 0.0
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
+    for i in range(R):
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0:
+            # a Kelvin-Voigt rod in contact: y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
+            # v1 algebraically, but its parasitic root -1 would carry the rounding of the difference on
+            # undamped (a +-1e-9 force ringing that spoils slow separation crossings): keep v1 itself
+            wk[5, i] = v1
+            if rp[i, 3] != 0.0:
+                # alpha = 1: f = eps (y + tau_x v1) from the smooth v1, not A y + B (A ~ 2 eps tau_x / tau makes
+                # that difference lose ~1e-11 to cancellation); the free-end gap f / A follows it
+                fs = max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
+                wk[3, i] = fs
+                wk[6, i] = fs / A[i]
     return x1, v1, a1
+
+
+@njit
+def _kv_grade_start(i, tc, h, t_end, alpha, kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T):
+    """Start the graded mesh t_k = tc + T (k/M)^r, r = 2/(2 - alpha), after a contact of a fractional
+    Kelvin-Voigt rod (force ~ (t - tc)^(1 - alpha)): its first step is O(h^r), so the trapezoidal
+    mechanics' local error O(step^(2 - alpha)) is O(h^2); M = ceil(r T / h) keeps every step <= h."""
+    T = min(kv_t, t_end - tc)
+    if kv_t <= 0.0 or T <= h:
+        return
+    r = 2.0 / (2.0 - alpha)
+    ag_on[i] = True
+    ag_tc[i] = tc
+    ag_k[i] = 0
+    ag_M[i] = int(math.ceil(r * T / h))
+    ag_r[i] = r
+    ag_T[i] = T
 
 
 @njit
@@ -289,7 +320,7 @@ def _psi(ctype, rod, s, x1, v1, gap, o_gap, tau):
 
 @njit
 def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga, nomem, trel,
-            mu, friction_mode, use_soe, n_direct, grade_theta, grade_ratio,
+            mu, friction_mode, use_soe, n_direct, grade_theta, grade_ratio, kv_t,
             lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
@@ -353,6 +384,15 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     ycur = rp[:, 8]
     gapn = np.zeros(R)          # event function value (gap of the free rod end) at the current node
     gr_on = np.zeros(R, dtype=np.bool_)
+    ag_on = np.zeros(R, dtype=np.bool_)     # algebraic grading after a fractional Kelvin-Voigt contact
+    ag_tc = np.zeros(R)
+    ag_k = np.zeros(R, dtype=np.int64)
+    ag_M = np.zeros(R, dtype=np.int64)
+    ag_r = np.zeros(R)
+    ag_T = np.zeros(R)
+    kv_frac = np.zeros(R, dtype=np.bool_)
+    for i in range(R):
+        kv_frac[i] = kind[i] == KIND_KV and not nomem[i]
     gr_step = np.zeros(R)
     gr_next = np.zeros(R)
     o_f = wk[3]
@@ -391,6 +431,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if nomem[i] and kind[i] == KIND_KV:
                     f[i, 0] = eps[i] * tau_x[i] * v[0]
             nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_CONTACT, i)
+            if kv_frac[i]:
+                _kv_grade_start(i, 0.0, h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
             if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                 gr_on[i] = True
                 gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
@@ -421,6 +463,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 target = min(target, engage_time[i])
             if gr_on[i] and gr_next[i] > t[n] + tol_t and gr_next[i] < target:
                 target = gr_next[i]
+            if ag_on[i]:
+                tg = ag_tc[i] + ag_T[i] * ((ag_k[i] + 1.0) / ag_M[i]) ** ag_r[i]
+                if tg > t[n] + tol_t and tg < target:
+                    target = tg
         tau = target - t[n]
         x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
         # -- event candidates in this step ------------------------------------------------------
@@ -519,6 +565,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     f[i, n] = eps[i] * tau_x[i] * v[n]
                     a[n] -= f[i, n]
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_CONTACT, i)
+                if kv_frac[i]:
+                    _kv_grade_start(i, t[n], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
             gapn[i] = 0.0
             rp[i, 13] = f[i, n]
             rp[i, 14] = 1.0 if contact[i] else 0.0
@@ -575,6 +623,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 for l in range(Kmax):
                     U[i, l] = 0.0
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CONTACT, i)
+                if kv_frac[i]:
+                    _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
@@ -597,6 +647,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     if nomem[i]:
                         f[i, n1] = eps[i] * (ycur[i] + tau_x[i] * v[n1])  # the Kelvin-Voigt jump
                         changed = True
+                    elif kv_frac[i]:
+                        _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
@@ -689,6 +741,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     pidx[i] = p + 1
         # -- graded steps after a contact -----------------------------------------------------------
         for i in range(R):
+            while ag_on[i] and ag_tc[i] + ag_T[i] * ((ag_k[i] + 1.0) / ag_M[i]) ** ag_r[i] <= t[n1] + tol_t:
+                ag_k[i] += 1
+                if ag_k[i] >= ag_M[i]:
+                    ag_on[i] = False
             if gr_on[i] and t[n1] >= gr_next[i] - tol_t:
                 gr_step[i] *= grade_ratio
                 if gr_step[i] >= h:

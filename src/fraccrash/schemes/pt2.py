@@ -126,6 +126,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
                                       float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
                                       int(n_direct), float(grade_theta), float(grade_ratio),
+                                      K.KV_GRADE_T if grade else 0.0,
                                       lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod)
         if status != K.ST_NODE_OVERFLOW:
             break
