@@ -10,44 +10,53 @@ when every rod has left the wall after the approach), discretised at second orde
   ``tau_f f = eps tau_x y + I^alpha (eps y - f)`` (tau_f > 0). I^alpha is taken by product-trapezoidal
   quadrature: the integrand is linear between grid nodes and integrated exactly against the kernel
   (t - s)^(alpha-1)/Gamma(alpha), on any nonuniform grid. At a new node this is
-  (tau_f + c0) f = eps (tau_x + c0) y + H, c0 = h^alpha/Gamma(alpha + 2), H the known history.
-  For alpha = 1 it is the trapezoidal rule for the Zener ODE.
+  (tau_f + c0) f = eps (tau_x + c0) y + H, c0 = h^alpha/Gamma(alpha + 2), H the known history
+  (0 < alpha < 1).
+* **Standard Zener (alpha = 1, tau_f > 0).** The ODE f + tau_f f' = eps (y + tau_x y'), no memory. In
+  contact, while dt / tau_f <= 1e3, by the trapezoidal rule (with the trapezoidal mechanics it is the
+  trapezoidal rule of the whole linear system); for dt / tau_f >= 1e4 by exact integration of the
+  relaxation within the step for the compression the mechanics implies (y' linear, y quadratic): an
+  exponential integrator, L-stable, tending to the Kelvin-Voigt law as tau_f -> 0; in between the two are
+  blended smoothly, so x is continuous in tau_f and dt. Separated, by the trapezoidal rule.
 * **Fractional Kelvin-Voigt (tau_f = 0).** The integral form degenerates into a first-kind Abel
   equation, whose trapezoidal discretisation has a parasitic root at -1 (undamped for alpha = 1, an
   oscillating force that would fake separations). The law is used in derivative form instead,
-  f = eps (y + tau_x I^(1-alpha) y'), with y' carried as a trapezoidal derivative, initialised with
-  the contact velocity and reset to the block velocity at each re-contact (so its parasitic mode is
-  never excited), and I^(1-alpha) by the same product rule (nothing at all for alpha = 1).
+  f = eps (y + tau_x I^(1-alpha) y'), with y' = v (the Newmark velocity) while in contact, the
+  trapezoidal derivative of y while separated, and I^(1-alpha) by the same product rule (nothing at all
+  for alpha = 1). For alpha < 1 the force behaves like (t - t_c)^(1-alpha) after each contact and
+  re-contact; the steps follow t_c + T (k/M)^r there (T = KV_GRADE_T, r = 2/(2 - alpha), every step
+  <= dt), which keeps x second order.
 * **Mechanics**: trapezoidal / average-acceleration Newmark (beta = 1/4, gamma = 1/2), implicit:
   with f_i = max(0, A_i (x_{n+1} - g_i) + B_i) (complementarity, eq. 26/32 in integral form) the
   equation for x_{n+1} is piecewise linear and increasing; it is solved exactly by sorting the rods'
-  breakpoints. Coulomb friction is constant between events.
+  breakpoints. Coulomb friction is constant between events. With trapezoidal work integrals the energy
+  account closes to rounding.
 * **Events on the grid.** Each step is taken tentatively; the event functions (gap x - g for a rod
   not yet engaged; the free-end gap of every engaged rod, whose sign change is separation or
-  re-contact; the velocity for approach end, stick and reversal) are evaluated on the step map
-  tau -> state(t_n + tau), and the earliest sign change is located by the Illinois method to
-  1e-13 of the step; the step is then re-taken to that instant, so every event time is a grid node
-  (engage_time is a node by construction). At a velocity zero the static condition |F| <= mu
-  decides capture (the run stops) or slip in the direction of -F.
+  re-contact; the velocity for approach end, stick and reversal, and -s v / tau in a step that starts at
+  rest and slips along s) are evaluated on the step map tau -> state(t_n + tau), and the earliest sign
+  change is located by the Illinois method to 1e-13 of the step; the step is then re-taken to that
+  instant, so every event time is a grid node (engage_time is a node by construction) and friction
+  never acts along the motion. At a velocity zero the static condition |F| <= mu decides capture (the
+  run stops) or slip in the direction of -F.
 * **Stiff rods.** A rod whose relaxation time t_r = tau_f^(1/alpha) is below the step (the paper's
-  short rod, tau_f = 1e-4 at beta = 0.95; 5e-7 in the classical model) has a boundary layer of width
-  ~t_r after each contact. The trapezoidal family is A- but not L-stable, so the layer is resolved
-  instead: after each contact and re-contact the steps grow geometrically from theta t_r
-  (ratio ``grade_ratio``) until they reach the nominal step. As dt -> 0 the grading switches off
-  (theta t_r >= dt), so it does not change the asymptotic order; it only removes the pre-asymptotic
-  plateau.
+  short rod, tau_f = 1e-4 at beta = 0.95; 5e-7 in the classical model) has a boundary layer after each
+  contact, re-contact and friction switch; the steps there grow geometrically from
+  max(theta t_r, GRADE_FLOOR dt) (ratio ``grade_ratio``) to the nominal step. Every rod keeps its own law
+  whatever t_r (no switch to the tau_f -> 0 limit: for small alpha the "layer" has a t^-alpha tail and
+  the limit is a different law).
 * **Fast memory** (:mod:`fraccrash.fractional.soe`): history older than one nominal step is carried
   by a sum-of-exponentials compression of the kernel (relative error ``soe_tol`` on [dt, t_end]),
   updated exactly for the piecewise-linear integrand: O(K) per step, K ~ 40, O(N K) per run.
   ``memory="direct"`` keeps the exact product-trapezoidal sums (O(N^2)).
 
-Order 2 in dt for x(t) over the whole impact, events included, for tau_f > 0: after a contact the
-solution has (t - t_c)^(1+alpha) terms (f = eps tau_x/tau_f y + c (t - t_c)^(1+alpha) + ...); the
-product-trapezoidal error for them is O(h^2 t^(2 alpha - 1)), singular in f but integrable, so x
-keeps order 2. For tau_f = 0 and alpha < 1 the force itself behaves like (t - t_c)^(1-alpha) and the
-observed order in x drops towards 2 - alpha (documented in docs/numerics.md; graded steps are not
-applied there). Output: the grid is the nominal grid k dt plus the event and grading nodes; v, a are
-nodal values (a is the value right after the node where friction or a Kelvin-Voigt force jumps).
+Order 2 in dt for x(t) over the whole impact, events included, for every admissible rod
+(docs/numerics.md has the measured orders and the limits: alpha >= 0.999 with tau_f <= 1e-17 still shows
+spurious separation / re-contact pairs). After a contact the solution has (t - t_c)^(1+alpha) terms; the
+product-trapezoidal error for them is O(h^2 t^(2 alpha - 1)), singular in f but integrable, so x keeps
+order 2. Output: the grid is the nominal grid k dt plus the event and grading nodes; v, a are nodal
+values (a is the value right after the node where friction or a Kelvin-Voigt force jumps;
+``forces_left`` holds the forces' left limits there).
 """
 
 from __future__ import annotations
@@ -146,7 +155,7 @@ class PT2Scheme(Scheme):
     name = "pt2"
     order = 2.0
     description = "second-order product-trapezoidal + Newmark, events located inside the step, SOE fast memory"
-    # trapezoidal mechanics and trapezoidal work integrals conserve the account to rounding (<= 1.4e-13 measured)
+    # trapezoidal mechanics and trapezoidal work integrals conserve the account to rounding (<= 1.1e-13 measured)
     energy_tolerance = 1e-9
 
     def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True) -> None:
