@@ -138,8 +138,8 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
                      energy_tolerance: float) -> Invariants:
     """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
     ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
-    fmax = max([float(np.max(f)) for f in forces.values()] + [1e-300])
-    fmin = min([float(np.min(f)) for f in forces.values()] + [0.0])
+    fmax = max([float(f.max()) for f in forces.values()] + [1e-300])
+    fmin = min([float(f.min()) for f in forces.values()] + [0.0])
     sep = 0.0
     for name, f in forces.items():
         out = np.zeros(t.size, dtype=bool)         # nodes where the rod is out of contact
@@ -154,12 +154,12 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
                 t_sep = ev.t
         if t_sep is not None:
             out |= t > t_sep
-        if np.any(out):
-            sep = max(sep, float(np.max(np.abs(f[out]))))
-    dwq = friction[:-1] * np.diff(x)
-    along = float(-np.sum(np.minimum(dwq, 0.0))) / ke0
-    wneg = max([0.0] + [float(-np.min(w)) for w in energy.rods.values()]) / ke0
-    created = max(0.0, float(-np.min(energy.residual))) / ke0
+        if out.any():
+            sep = max(sep, float(np.abs(f[out]).max()))
+    dwq = friction[:-1] * (x[1:] - x[:-1])
+    along = float(-np.minimum(dwq, 0.0).sum()) / ke0
+    wneg = max([0.0] + [float(-w.min()) for w in energy.rods.values()]) / ke0
+    created = max(0.0, float(-energy.residual.min())) / ke0
     cap = 0.0
     if mu is not None and any(e.kind is EventKind.CAPTURE for e in events):
         F = sum(float(f[-1]) for f in forces.values())
