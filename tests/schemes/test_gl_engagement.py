@@ -37,3 +37,17 @@ def test_no_spurious_events_for_engagement_just_after_a_grid_point(model):
     kinds = [(e.kind.value, e.rod) for e in r.events]
     assert kinds == [("contact", "long"), ("contact", "short"), ("approach-end", None), ("separation", "short")]
     assert r.event_time("contact", "short") == pytest.approx(0.046, abs=1e-12)
+
+
+@pytest.mark.parametrize("engage_time", [0.2000037, 0.2200061, 0.25000041])
+def test_events_in_causal_order_when_a_rod_engages_while_the_block_moves_away(model, engage_time):
+    """The rod engages inside a step during the rebound and leaves at once: its separation may not come
+    before its own contact (it did, at the step's start, before issue 9). pt2 places both on one node."""
+    m = model.with_values({"short.engage_time": engage_time, "friction.mu": 1.0})
+    r = fc.simulate(m, scheme="gl", dt=1e-4, t_end=0.5)
+    ref = fc.simulate(m, scheme="pt2", dt=1e-4, t_end=0.5)
+    kinds = [(e.kind.value, e.rod) for e in r.events]
+    assert kinds == [(e.kind.value, e.rod) for e in ref.events]
+    assert kinds.index(("contact", "short")) < kinds.index(("separation", "short"))
+    assert r.event_time("separation", "short") == pytest.approx(engage_time, abs=1e-12)
+    assert [e.t for e in r.events] == sorted(e.t for e in r.events)
