@@ -160,3 +160,16 @@ def test_slow_separation_crossing_kelvin_voigt():
         errs.append(abs(r.event_time("separation") - t_sep))
     assert np.polyfit(np.log(steps), np.log(errs), 1)[0] > 1.8, errs
     assert errs[-1] < 2.5e-6
+
+
+@pytest.mark.parametrize("alpha", [0.999, 0.9999, 0.999999])
+@pytest.mark.parametrize("tau_f", [1e-17, 1e-20])
+def test_no_force_ringing_for_alpha_near_one_and_unresolvable_layers(alpha, tau_f):
+    """The product-trapezoidal relaxation has a parasitic root near -alpha; an unresolved contact used to
+    excite it into contact chatter (about 1,200 separation / re-contact events for alpha = 0.9999). The
+    steps below 1e-3 dt of such a layer take m constant over the step (an L-stable start)."""
+    tt = np.array([0.01, 0.03, 0.05])
+    ref = np.array([float(one_rod_laplace(t, alpha, 1.0, 20.0, tau_f, degree=120)) for t in tt])
+    r = fc.simulate(one_rod(alpha, tau_x=20.0, tau_f=tau_f, eps=1.0, t_end=0.06), dt=1e-4)
+    assert [e.kind.value for e in r.events] == ["contact"] and r.invariants.ok
+    assert np.max(np.abs(CubicHermiteSpline(r.t, r.x, r.v)(tt) - ref)) < 1e-8

@@ -34,6 +34,7 @@ KIND_ZENER1 = 2
 
 GRADE_FLOOR = 1e-9
 RHO_TRAP = 1e3
+BE_MAX = 1e-3
 KV_GRADE_T = 0.01
 """Length of the algebraically graded mesh t_k = t_c + T (k/M)^r after a fractional Kelvin-Voigt contact."""
 RHO_EXP = 1e4
@@ -118,6 +119,10 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
     wl, wr = pt_weights(ka, rga, tau, 0.0)
+    if rp[i, 15] != 0.0 and (rp[i, 15] == n + 1.0 or tau <= BE_MAX * h):
+        # first step after a (re-)contact of a rod whose layer no step resolves: m constant (= its new
+        # value) over the step, an L-stable start that does not excite the trapezoid's parasitic root
+        return acc, wl + wr
     acc += wl * mR[i, n]
     return acc, wr
 
@@ -344,7 +349,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     soe[1] = wts
     U = soe[2]
     uni_ew2 = soe[3]
-    rp = np.zeros((R, 15))
+    rp = np.zeros((R, 16))
     ri = np.zeros((R, 5), dtype=np.int64)
     wk = np.zeros((7, R))
     for i in range(R):
@@ -437,6 +442,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 gr_on[i] = True
                 gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                 gr_next[i] = gr_step[i]
+                if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                    rp[i, 15] = 1.0      # the step from node 0 starts unresolved (see _history)
     F0 = 0.0
     for i in range(R):
         F0 += f[i, 0]
@@ -629,6 +636,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
+                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
         stop_hit = False
         for c in range(nc):
             if not c_hit[c]:
@@ -653,6 +662,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
+                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
             elif c_type[c] == _C_STOP or c_type[c] == _C_STOP0:
                 stop_hit = True
         F = 0.0
@@ -749,6 +760,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 gr_step[i] *= grade_ratio
                 if gr_step[i] >= h:
                     gr_on[i] = False
+                    rp[i, 15] = 0.0
                 else:
                     gr_next[i] = t[n1] + gr_step[i]
         n = n1

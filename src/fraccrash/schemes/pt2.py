@@ -51,8 +51,10 @@ when every rod has left the wall after the approach), discretised at second orde
   ``memory="direct"`` keeps the exact product-trapezoidal sums (O(N^2)).
 
 Order 2 in dt for x(t) over the whole impact, events included, for every admissible rod
-(docs/numerics.md has the measured orders and the limits: alpha >= 0.999 with tau_f <= 1e-17 still shows
-spurious separation / re-contact pairs). After a contact the solution has (t - t_c)^(1+alpha) terms; the
+(docs/numerics.md has the measured orders). For a rod whose layer no step resolves
+(theta t_r < GRADE_FLOOR dt), the graded steps shorter than BE_MAX dt take m constant over the step, so an
+unresolved contact does not excite the product-trapezoidal relaxation's parasitic root near -alpha.
+After a contact the solution has (t - t_c)^(1+alpha) terms; the
 product-trapezoidal error for them is O(h^2 t^(2 alpha - 1)), singular in f but integrable, so x keeps
 order 2. Output: the grid is the nominal grid k dt plus the event and grading nodes; v, a are nodal
 values (a is the value right after the node where friction or a Kelvin-Voigt force jumps;
