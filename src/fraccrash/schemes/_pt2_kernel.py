@@ -277,6 +277,22 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         return x1, 0.0, 0.0
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
+    smooth = False
+    for i in range(R):
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0:
+            smooth = True
+    if smooth:
+        # alpha = 1 Kelvin-Voigt rods in contact: f = eps (y + tau_x v1) from the smooth v1 rather than
+        # A y + B (A ~ 2 eps tau_x / tau makes that lose ~1e-11 to cancellation); a1 and v1 follow, so the
+        # acceleration carried to the next step is the one of the stored forces
+        F = 0.0
+        for i in range(R):
+            if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0:
+                F += max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
+            else:
+                F += wk[3, i]
+        a1 = -(F + q_now)
+        v1 = vn + 0.5 * tau * (an + a1)
     for i in range(R):
         if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0:
             # a Kelvin-Voigt rod in contact: y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
