@@ -6,6 +6,7 @@ SI models (with ``[units]``) also get ``metrics.json``, the crash metrics of ``f
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ._output import add_run_options
 
@@ -37,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
     announce_compilation()
     result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
     check_finite_result(result, model)
+    for violation in result.invariants.violations:   # also in summary.json and result.status
+        print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)
     files = {"trajectory.csv": csv_bytes(result.columns(), "trajectory.csv"),
              "summary.json": json_bytes(result.summary(), "summary.json"),
              "trajectory.png": figure_bytes(plots.trajectory_figure(result, title=model.name))}
