@@ -361,8 +361,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     mL = mem[0]
     mR = mem[1]
     soe = np.zeros((4, R, Kmax))
-    soe[0] = lam
-    soe[1] = wts
+    for i in range(R):  # element loops: a whole-array assignment makes numba compile its shape-error path
+        for k in range(Kmax):
+            soe[0, i, k] = lam[i, k]
+            soe[1, i, k] = wts[i, k]
     U = soe[2]
     uni_ew2 = soe[3]
     rp = np.zeros((R, 16))
