@@ -110,7 +110,12 @@ def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bo
         ax.grid(alpha=0.3)
         if ax is not axes[1] and ax.get_legend_handles_labels()[1]:  # v has the same runs as x
             ax.legend(fontsize=7, loc="lower right" if ax is axes[0] else "best")
-    head, _, runs = title.partition(": ")
-    text = f"{head}:\n{runs}" if runs else title
-    fig.suptitle(text + (f"  (events of {labels[0]})" if ref.events else ""), fontsize=9)
+    import textwrap
+
+    head, sep, runs = title.partition(": ")
+    if not sep:
+        head, runs = "", title
+    runs += f"  (events of {labels[0]})" if ref.events else ""
+    # wrapped so that a long list of runs stays inside the figure
+    fig.suptitle("\n".join(([head + ":"] if head else []) + textwrap.wrap(runs, 110)), fontsize=9)
     return fig
