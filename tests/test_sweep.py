@@ -68,7 +68,7 @@ def test_grid_order_is_c_order_and_columns_follow_the_issue(two_rod):
     np.testing.assert_allclose(got, [(0, 0.01), (0, 0.02), (0, 0.03), (1, 0.01), (1, 0.02), (1, 0.03)], atol=1e-15)
     assert spec.columns() == ["friction.mu", "short.engage_time", "script", "t_contact_long", "t_contact_short",
                               "t_approach_end", "t_separation_long", "t_separation_short", "t_capture",
-                              "t_impact_end", "max_crush", "t_max_crush", "v_final", "t_final", "error"]
+                              "t_impact_end", "max_crush", "t_max_crush", "v_final", "t_final", "invariants", "error"]
     assert spec.model_point() == {"friction.mu": 2.723, "short.engage_time": 0.046}
 
 
@@ -386,3 +386,15 @@ def test_one_and_three_parameter_atlases_draw_their_figures(tmp_path, two_rod):
         assert f"{script} ({100 * n / 5:.1f} %)" in labels
     assert "model file: friction.mu = 2.723" in labels
     assert fig.axes[-1].get_xlabel() == "friction.mu" and fig.axes[0].get_ylabel().startswith("max crush")
+
+
+def test_atlas_rows_name_violated_invariants(tmp_path):
+    # gl on a very stiff rod creates energy (the run is outside the scheme's range at this dt); the atlas
+    # row must say so, and an ordinary point must not
+    model = fc.model_from_dict({"simulation": {"t_end": 0.3, "dt": 1e-4, "scheme": "gl"},
+                                "rods": [{"name": "r0", "alpha": 0.5, "tau_x": 2.0, "tau_f": 0.1, "eps": 1.0,
+                                          "gap": 0.0}]})
+    spec = sweep.make_spec(model, ["r0.eps=1:1e8:2"])
+    rows = [sweep.evaluate_point(spec, i) for i in range(spec.size)]
+    assert rows[0]["invariants"] == ""
+    assert "energy_created" in rows[1]["invariants"].split()

@@ -177,7 +177,8 @@ class AtlasSpec:
         rods = [r.name for r in self.model.rods]
         return ([*self.names, "script"] + [f"t_contact_{r}" for r in rods] + ["t_approach_end"]
                 + [f"t_separation_{r}" for r in rods]
-                + ["t_capture", "t_impact_end", "max_crush", "t_max_crush", "v_final", "t_final", "error"])
+                + ["t_capture", "t_impact_end", "max_crush", "t_max_crush", "v_final", "t_final", "invariants",
+                   "error"])
 
     def model_point(self) -> dict[str, float] | None:
         """The base model's own values of the varied parameters (None if it has no value for one)."""
@@ -259,6 +260,7 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(spec.columns())
     row.update(values)
     row["script"] = ""
+    row["invariants"] = ""
     row["error"] = ""
     try:
         model = spec.model.with_values(values)
@@ -275,6 +277,8 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
                         "outside the range it can integrate at this dt)")
         return row
     row["script"] = result.script.value
+    # the physics checked on every run (result.invariants): the names of those violated, '' when all hold
+    row["invariants"] = " ".join(c.name for c in result.invariants.checks if not c.ok)
     for r in model.rods:
         row[f"t_contact_{r.name}"] = result.event_time(EventKind.CONTACT, r.name)
         row[f"t_separation_{r.name}"] = result.event_time(EventKind.SEPARATION, r.name)

@@ -10,6 +10,7 @@ an interruption (kill -9 included) and only the missing points are computed.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ._names import MAX_AXES
 
@@ -71,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
     fig = sweep_plots.atlas_figure(spec, result.table, title=model.name)
     write_outputs(out, {"atlas.png": figure_bytes(fig)})  # the store wrote the rest (atomically)
     counts = ", ".join(f"{k} {v}" for k, v in result.table.counts().items())
+    flagged = [r for r in result.table.rows if r[result.table.columns.index("invariants")]]
+    if flagged:  # the physics checked on every run: say so, never hide it in a column
+        print(f"fraccrash: warning: {len(flagged)} of {spec.size} points violate an invariant of the physics "
+              "(column 'invariants' of atlas.csv names them)", file=sys.stderr)
     wrote("atlas", ["atlas.csv", "atlas.png", "manifest.json", "partial.csv"], out,
           f"{spec.size} points ({result.resumed} already on disk, {result.computed} computed, "
           f"{handle.description}): {counts}")
