@@ -194,6 +194,16 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
         vstar = vm - h * F
         fric_on = activated and (not paper or friction_mode == FR_ALWAYS or n > n2)
         vnew, qn, stick = _coulomb(vstar, h, mu, fric_on)
+        theta = -1.0
+        if fric_on and not stick and not paper and vm != 0.0 and (vnew > 0.0) != (vm > 0.0):
+            # gl: the velocity changes sign inside the step while friction acts (a reversal); the
+            # Coulomb force flips there, at the fraction theta of the step where v reaches 0 under the
+            # old direction's law, so its impulse is split, not charged to the new direction for the
+            # whole step (that gave an error constant depending on where in the step the zero fell)
+            s0 = 1.0 if vm > 0.0 else -1.0
+            theta = vm / (vm - (vstar - h * mu * s0))
+            qn = mu * s0 * (2.0 * theta - 1.0)
+            vnew = vstar - h * qn
         if stick and vm != 0.0:
             # the block comes to rest inside the step; whether it stays is decided by the static
             # condition |F| <= mu at the next step (a one-step hold at reversal is not a capture)
@@ -207,7 +217,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
             elif stick:
                 t_ae = t_rest
             else:
-                t_ae = t - 0.5 * h + h * vm / (vm - vnew)
+                t_ae = t - 0.5 * h + (theta * h if theta >= 0.0 else h * vm / (vm - vnew))
             nev = _record(ev_t, ev_kind, ev_rod, nev, t_ae, EV_APPROACH_END, -1)
             if friction_mode == FR_AFTER_APPROACH and not activated:
                 activated = True
