@@ -1,0 +1,97 @@
+"""Memory through separation and re-contact, in pt2 and gl, against exact alpha = 1 solutions.
+
+A separated rod keeps its compression y, which relaxes under its own law (y' = -y / tau_x); it
+re-contacts when the block catches up with its free end, x - g = y, and its force resumes from that
+state. The re-contact time therefore measures the memory carried through separation, and the force
+after it measures the memory carried through re-contact (a rod whose history were restarted would
+push with the wrong force). References (no fraccrash import): tests/references/hybrid_ode.py for
+Zener rods, tests/references/kelvin_voigt.py when the re-contacting rod is Kelvin-Voigt (tau_f = 0),
+whose force jumps at re-contact from 0 to eps (y + tau_x v).
+"""
+
+import numpy as np
+import pytest
+from eoc import EOCRecorder
+from references.hybrid_ode import reference_solution
+from references.kelvin_voigt import kv_reference
+
+import fraccrash as fc
+
+FRONT = dict(eps=1.0, tau_x=3.0, tau_f=0.01, gap=0.0)
+BACK = dict(eps=2.5, tau_x=4.0, tau_f=0.07, gap=0.02)
+MU = 1.0
+T_END = 0.5
+STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
+EVENTS = [("contact", 1), ("approach-end", None), ("separation", 0), ("recontact", 0), ("capture", None)]
+
+
+def model_of(rods):
+    return fc.Model(rods=tuple(fc.Rod(f"r{i}", 1.0, r["tau_x"], r["tau_f"], r["eps"], gap=r["gap"])
+                               for i, r in enumerate(rods)), friction=fc.Friction(mu=MU, active="after-approach"))
+
+
+def _zener_reference():
+    return reference_solution([FRONT, BACK], MU, "after-approach", T_END)
+
+
+def _kv_reference():
+    return kv_reference([dict(FRONT, tau_f=0.0), BACK], MU, "after-approach", T_END)
+
+
+def measure(scheme, kv):
+    """Errors over the run up to capture: x, v, each rod's force (KV force away from its jump), events."""
+    rods = [dict(FRONT, tau_f=0.0) if kv else FRONT, BACK]
+    ref = _kv_reference() if kv else _zener_reference()
+    t_cap = ref.first("capture")
+    t_rec = ref.first("recontact", 0)
+    rec = {k: EOCRecorder(k) for k in ("x", "v", "f0", "f1", "events")}
+    for dt in STEPS:
+        r = fc.simulate(model_of(rods), scheme=scheme, dt=dt, t_end=T_END)
+        assert r.script is fc.Script.CAPTURE_REBOUND_ALL
+        assert [(e.kind.value, e.rod) for e in r.events][:6] == [
+            ("contact", "r0"), ("contact", "r1"), ("approach-end", None), ("separation", "r0"),
+            ("recontact", "r0"), ("capture", None)]
+        keep = r.t < t_cap - 2 * dt
+        if kv:
+            x, v, f = ref.state(r.t[keep])
+        else:
+            x, v, f = ref.x_at(r.t[keep]), ref.v_at(r.t[keep]), ref.f_at(r.t[keep])
+        rec["x"].add(dt, np.abs(r.x[keep] - x).max())
+        rec["v"].add(dt, np.abs(r.v[keep] - v).max())
+        # a Kelvin-Voigt force jumps at contact (t = 0) and at re-contact: compared away from the jumps
+        # (between the exact and the computed re-contact, which gl places up to 3.5 dt late)
+        tk = r.t[keep]
+        lo, hi = sorted((t_rec, r.event_time("recontact", "r0")))
+        smooth = ((tk < lo - 2 * dt) | (tk > hi + 2 * dt)) & (tk > 2 * dt) if kv else np.ones(tk.size, bool)
+        rec["f0"].add(dt, np.abs(r.forces["r0"][keep] - f[0])[smooth].max())
+        rec["f1"].add(dt, np.abs(r.forces["r1"][keep] - f[1]).max())
+        rec["events"].add(dt, max(abs(r.event_time(k, None if i is None else f"r{i}") - ref.first(k, i))
+                                  for k, i in EVENTS))
+    return rec
+
+
+# Error constants at dt = 1.25e-4 (error / dt^2 for pt2, error / dt for gl), measured; asserts allow 1.5x.
+BOUNDS = {
+    ("pt2", False): dict(x=0.648, v=9.45, f0=917, f1=120, events=21.1),
+    ("pt2", True): dict(x=0.605, v=6.46, f0=19.4, f1=113, events=25.2),
+    ("gl", False): dict(x=0.186, v=1.96, f0=54, f1=13, events=4.05),
+    ("gl", True): dict(x=0.169, v=2.18, f0=13.1, f1=11.4, events=5.58),
+}
+
+
+@pytest.mark.parametrize("kv", [False, True], ids=["zener", "kelvin-voigt"])
+def test_pt2_recontact_keeps_the_memory_at_second_order(kv):
+    rec = measure("pt2", kv)
+    for key, e in rec.items():
+        assert 1.95 < e.order < 2.05, e.table()
+        assert e.errors[-1] < 1.5 * BOUNDS["pt2", kv][key] * STEPS[-1] ** 2, e.table()
+
+
+@pytest.mark.parametrize("kv", [False, True], ids=["zener", "kelvin-voigt"])
+def test_gl_recontact_keeps_the_memory_at_first_order(kv):
+    rec = measure("gl", kv)
+    for key, e in rec.items():
+        # measured orders 0.98 ... 1.05; the Kelvin-Voigt re-contact time 0.81 (3.7, 3.4, 3.5, 5.6 dt)
+        low = 0.75 if (kv and key == "events") else 0.95
+        assert low < e.order < 1.1, e.table()
+        assert e.errors[-1] < 1.5 * BOUNDS["gl", kv][key] * STEPS[-1], e.table()
