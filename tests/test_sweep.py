@@ -108,9 +108,10 @@ def test_one_rod_without_friction_separates_as_the_closed_form_says():
         t_sep = brentq(f, ts[k - 1], ts[k], xtol=1e-14)
         v_sep = one_rod_expm(t_sep, eps, tau_x, tau_f)[1]
         assert row["script"] == "separation"
-        assert row["t_separation_rod"] == pytest.approx(t_sep, abs=2e-3)
-        assert row["t_impact_end"] == pytest.approx(t_sep, abs=2e-3)
-        assert -1 < row["v_final"] < 0 and row["v_final"] == pytest.approx(v_sep, abs=5e-3)
+        # measured (pt2, dt = 1e-4): |t error| <= 1.3e-7, |v error| <= 2.8e-7
+        assert row["t_separation_rod"] == pytest.approx(t_sep, abs=4e-7)
+        assert row["t_impact_end"] == pytest.approx(t_sep, abs=4e-7)
+        assert -1 < row["v_final"] < 0 and row["v_final"] == pytest.approx(v_sep, abs=1e-6)
 
 
 def _reference_script(events) -> str:
@@ -159,9 +160,10 @@ def test_all_four_scripts_of_a_classical_two_rod_atlas_match_an_independent_solv
         scripts.append(row["script"])
         assert row["script"] == _reference_script(ref.events), mu
         assert float(row["t_contact_short"]) == pytest.approx(0.5)
-        assert float(row["t_approach_end"]) == pytest.approx(ref.first("approach-end"), abs=5e-3)
+        # measured (pt2, dt = 1e-3): approach end 2.2e-7, impact end <= 2.4e-6
+        assert float(row["t_approach_end"]) == pytest.approx(ref.first("approach-end"), abs=7e-7)
         end = ref.first("capture") if ref.first("capture") is not None else max(e.t for e in ref.events)
-        assert float(row["t_impact_end"]) == pytest.approx(end, abs=2e-2)
+        assert float(row["t_impact_end"]) == pytest.approx(end, abs=7e-6)
     assert scripts == ["separation", "capture-rebound-partial", "capture-rebound-all", "capture-approach"]
 
 

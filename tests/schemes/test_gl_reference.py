@@ -31,6 +31,9 @@ CASES = {
                 [("approach-end", None), ("separation", 1), ("capture", None)]),
 }
 STEPS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)
+# Largest error / dt over STEPS, measured: (x, event times); the asserts allow 1.3 times.
+MEASURED = {"capture-rebound-all": (0.216, 1.13), "capture-rebound-partial": (0.438, 3.64),
+            "separation": (0.570, 1.96), "recontact": (0.187, 4.42), "by-time": (0.410, 3.49)}
 
 
 def model_of(rods, mu):
@@ -64,10 +67,11 @@ def test_alpha_one_hybrid_system_converges_at_first_order(name):
         errs = [abs(first_event(ours, k, i) - first_event(ref_events, k, i)) for k, i in compared]
         eoc_ev.add(dt, max(errs))
     assert 0.9 < eoc_x.order < 1.1, eoc_x.table()
-    assert eoc_x.errors[-1] < 0.8 * STEPS[-1], eoc_x.table()  # measured: 0.2 dt to 0.6 dt
-    # Event times are first order with a larger constant (measured: up to 4.4 dt): a force reaching
-    # zero while the block barely moves, or a capture at small rebound speed, is a slow crossing.
-    assert max(e / h for e, h in zip(eoc_ev.errors, eoc_ev.steps)) < 6.0, eoc_ev.table()
+    x_const, ev_const = MEASURED[name]
+    assert max(e / h for e, h in zip(eoc_x.errors, eoc_x.steps)) < 1.3 * x_const, eoc_x.table()
+    # Event times are first order with a larger constant: a force reaching zero while the block barely
+    # moves, or a capture at small rebound speed, is a slow crossing.
+    assert max(e / h for e, h in zip(eoc_ev.errors, eoc_ev.steps)) < 1.3 * ev_const, eoc_ev.table()
     assert eoc_ev.order > 0.6 and eoc_ev.errors[-1] < eoc_ev.errors[0] / 4, eoc_ev.table()
 
 

@@ -28,7 +28,8 @@ def test_event_sequence(paper_run):
 
 def test_reported_times(paper_run):
     # ours: T2 = 0.0749, separation 0.0879 (the paper's T2 = 0.077 is close to the test's 76 ms = 0.0767)
-    assert abs(paper_run.event_time("approach-end") - PAPER_T2) < 0.003
+    # the miss (0.0021) is the model's, not the numerics'; the published 0.077 carries +-0.0005 of rounding
+    assert abs(paper_run.event_time("approach-end") - PAPER_T2) < 0.0021 + 0.0005
     assert abs(paper_run.event_time("separation", "short") - PAPER_SEPARATION) < 0.0005
 
 
@@ -37,7 +38,7 @@ def test_reported_final_state(paper_run):
     # paper's parameters are rounded (tau_f_beta = 1e-4), and v(T) moves by 0.002 for a 1 % change of mu
     t, x, v = paper_run.final
     assert t == pytest.approx(0.151)
-    assert paper_run.forces_final["long"] == pytest.approx(PAPER_F_T, rel=0.01)
+    assert paper_run.forces_final["long"] == pytest.approx(PAPER_F_T, rel=0.007)
     assert paper_run.forces_final["short"] == 0.0
     assert v == pytest.approx(PAPER_V_T, rel=0.08)
     assert v < 0  # still moving back at T: "the impact process does not finish at t = T"
