@@ -237,7 +237,31 @@ def test_unreachable_scheduler_is_an_input_error():
 
 
 # -- resumable store ----------------------------------------------------------------------------------------
-KILL_GRID = ["--vary", "friction.mu=0:10:50", "--vary", "short.engage_time=0:0.1:40", "--batch-size", "20"]
+# Small and coarse, so the test runs in seconds with the compiler and in about a minute without it.
+KILL_GRID = ["--vary", "friction.mu=0:10:10", "--vary", "short.engage_time=0:0.1:8", "--batch-size", "4",
+             "--dt", "1e-3"]
+KILL_AFTER = 20   # points on disk when the first run is killed
+
+# The first run, through the library: after KILL_AFTER points are on disk its progress callback says
+# so (a marker file) and blocks, so the kill comes at a known state, however fast or slow the machine
+# or the kernels (NUMBA_DISABLE_JIT=1) are: the test waits for an event, not for a time.
+FIRST_RUN = """
+import sys, time
+from pathlib import Path
+import fraccrash as fc
+from fraccrash import sweep
+model_path, out, marker, after = sys.argv[1], sys.argv[2], Path(sys.argv[3]), int(sys.argv[4])
+spec = sweep.make_spec(fc.load_model(model_path), ["friction.mu=0:10:10", "short.engage_time=0:0.1:8"], dt=1e-3)
+
+def hold(p):
+    if p.done >= after:
+        marker.write_text(str(p.done))
+        while True:
+            time.sleep(60)
+
+with sweep.make_executor(workers=2) as handle:
+    sweep.run_atlas(spec, out, executor=handle, batch_size=4, progress=hold)
+"""
 
 
 def _children(pid: int) -> list[int]:
@@ -263,22 +287,24 @@ def _alive(pid: int) -> bool:
 
 def test_kill_9_part_way_then_resume_computes_only_the_missing_points(tmp_path, capsys, two_rod):
     out = tmp_path / "atlas"
-    cmd = [sys.executable, "-c", "import sys; from fraccrash.cli import main; sys.exit(main())", "atlas",
-           str(TWO_ROD), *KILL_GRID, "--workers", "2", "--out", str(out), "--no-progress"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    marker = tmp_path / "held"
+    proc = subprocess.Popen([sys.executable, "-c", FIRST_RUN, str(TWO_ROD), str(out), str(marker), str(KILL_AFTER)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     partial = out / "partial.csv"
-    deadline = time.monotonic() + 30
     workers: list[int] = []
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if partial.exists() and partial.read_bytes().count(b"\n") > 200:
-                break
-            time.sleep(0.005)
-        assert proc.poll() is None, f"finished before the kill: {proc.stderr.read().decode()}"
+        # no timing: wait for the marker (the generous limit only guards against a hang)
+        deadline = time.monotonic() + 600
+        while not marker.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert proc.poll() is None and marker.exists(), proc.stderr.read().decode() if proc.poll() is not None else ""
+        held = int(marker.read_text())
         workers = _children(proc.pid)
         assert len(workers) >= 2  # the pool's workers (and multiprocessing's resource tracker)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
+        if proc.poll() is None:
+            proc.kill()
         proc.wait()
         proc.stderr.close()
     # the pool's workers notice that their parent is gone and end (a killed run leaves no orphans)
@@ -292,17 +318,17 @@ def test_kill_9_part_way_then_resume_computes_only_the_missing_points(tmp_path, 
     assert proc.returncode == -signal.SIGKILL
     assert not (out / "atlas.csv").exists()
     before = {int(r["index"]): r for r in read_rows(partial)}
-    total = 50 * 40
-    assert 200 <= len(before) < total
+    total = 10 * 8
+    assert len(before) == held and KILL_AFTER <= held < total
     with open(partial, "ab") as fh:  # what a kill inside a write could leave: a line without its end
-        fh.write(b"1999,9.5,0.1,separ")
+        fh.write(b"79,9.5,0.1,separ")
     capsys.readouterr()
     assert main(["atlas", str(TWO_ROD), *KILL_GRID, "--out", str(out), "--no-progress"]) == 0
     err = capsys.readouterr().err
-    assert f"({len(before)} already on disk, {total - len(before)} computed" in err
+    assert f"({held} already on disk, {total - held} computed" in err
     rows = read_rows(out / "atlas.csv")
     assert len(rows) == total
-    spec = sweep.make_spec(two_rod, [a for a in KILL_GRID[1::2][:2]])
+    spec = sweep.make_spec(two_rod, KILL_GRID[1:4:2], dt=1e-3)
     names = spec.names
     # every point exactly once, in grid order, and the rows from before the kill unchanged
     np.testing.assert_allclose([[float(r[n]) for n in names] for r in rows],
@@ -310,7 +336,7 @@ def test_kill_9_part_way_then_resume_computes_only_the_missing_points(tmp_path, 
     for i, r in before.items():
         assert rows[i] == {k: v for k, v in r.items() if k != "index"}
     # rows computed before and after the kill agree with a fresh evaluation
-    for i in [0, min(before), max(before), total - 1, 777, 1500]:
+    for i in sorted({0, min(before), max(before), total - 1, 37, 61}):
         fresh = sweep.format_row(spec, sweep.evaluate_point(spec, i))
         assert list(rows[i].values()) == fresh
     # a third run finds everything on disk and computes nothing
