@@ -1,0 +1,248 @@
+#!/usr/bin/env python
+"""Mutation testing for fraccrash: plant each curated bug of tools/mutants.toml, run its tests, report.
+
+    python tools/mutation.py                      # every mutant (about 25-40 minutes on 2 cores)
+    python tools/mutation.py --only pt2-newmark-beta,energy-rectangle-rule
+    python tools/mutation.py --check              # only check that every mutant applies
+    python tools/mutation.py --tests-from REV     # the same mutants against the tests of a git revision
+    python tools/mutation.py --report mutation.md # also write the report as Markdown
+
+Why a curated script and not mutmut or cosmic-ray: the code where a wrong number misleads a user is
+mostly numba-compiled (the pt2 and gl stepping loops, the SOE and Grünwald-Letnikov helpers). mutmut 3
+mutates by "trampolines" (every function rewritten to dispatch on an environment variable at call
+time), which numba cannot compile, so it cannot mutate a kernel. cosmic-ray rewrites the file on disk,
+which numba can compile, but it runs one fixed test command per mutant (the whole suite: 60-90 s plus
+~20 s of kernel compilation, times hundreds of operator mutants, is hours) and it does not know that
+numba's cache does not notice when a compiled function's callee in another module changed (a mutant
+of ``fractional/weights.py`` would run against the cached, unmutated ``gl`` kernel and "survive").
+This script:
+
+* copies src/, tests/, examples/ and pyproject.toml into a fixed scratch directory and runs pytest
+  there with ``PYTHONPATH`` pointing at the copy (checked: ``fraccrash.__file__`` must be in it);
+* for a mutant in a module that defines compiled functions, uses an empty numba cache (everything is
+  recompiled, ~20 s); for pure-Python modules, a warm cache built by the unmutated baseline run;
+* runs only the test set the mutant names (the tests that target that module, fastest first) with
+  ``-x``, so a killed mutant costs seconds; a mutant whose tests exceed 3x the baseline time (at
+  least 120 s) counts as killed by timeout (a user would notice a hang too) and is reported as such;
+* reports every mutant: killed (by which test), survived, or equivalent (argued in mutants.toml; run
+  anyway, not counted in the score).
+
+Score = killed / (all - equivalent). The mutants and the test sets live in tools/mutants.toml.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MUTANTS = ROOT / "tools" / "mutants.toml"
+SCRATCH = Path(tempfile.gettempdir()) / "fraccrash-mutation"
+
+
+@dataclass
+class Mutant:
+    id: str
+    file: str
+    find: str
+    replace: str
+    tests: str
+    equivalent: str | None = None
+
+
+@dataclass
+class Outcome:
+    mutant: Mutant
+    status: str          # killed | survived | timeout | error
+    detail: str
+    seconds: float
+
+
+def load(path: Path) -> tuple[dict[str, list[str]], list[Mutant]]:
+    data = tomllib.loads(path.read_text())
+    sets = data["sets"]
+    mutants = [Mutant(**m) for m in data["mutant"]]
+    ids = [m.id for m in mutants]
+    dup = {i for i in ids if ids.count(i) > 1}
+    if dup:
+        raise SystemExit(f"repeated mutant ids: {sorted(dup)}")
+    for m in mutants:
+        if m.tests not in sets:
+            raise SystemExit(f"{m.id}: unknown test set {m.tests!r}")
+    return sets, mutants
+
+
+def check(mutants: list[Mutant], src: Path) -> list[str]:
+    """Problems: a `find` that does not occur exactly once."""
+    bad = []
+    for m in mutants:
+        text = (src / "fraccrash" / m.file).read_text()
+        k = text.count(m.find)
+        if k != 1:
+            bad.append(f"{m.id}: `find` occurs {k} times in {m.file}")
+    return bad
+
+
+def prepare(tests_from: str | None) -> Path:
+    """A fresh copy of the project in SCRATCH/repo (mtimes kept, so numba's cache stamps stay valid)."""
+    repo = SCRATCH / "repo"
+    if repo.exists():
+        shutil.rmtree(repo)
+    repo.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
+    shutil.copytree(ROOT / "src", repo / "src", ignore=ignore)
+    shutil.copytree(ROOT / "examples", repo / "examples", ignore=ignore)
+    shutil.copy2(ROOT / "pyproject.toml", repo / "pyproject.toml")
+    if tests_from is None:
+        shutil.copytree(ROOT / "tests", repo / "tests", ignore=ignore)
+    else:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", tests_from, "tests"], check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(repo)], input=archive, check=True)
+    return repo
+
+
+def env_for(repo: Path, cache: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(repo / "src") + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def run_tests(repo: Path, tests: list[str], env: dict[str, str], timeout: float) -> tuple[str, str, float]:
+    files = [t for t in tests if (repo / t).exists()]
+    if not files:
+        return "error", "no test file of the set exists", 0.0
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header", "-W",
+           "ignore::UserWarning", *files]
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, cwd=repo, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", f"tests still running after {timeout:.0f} s", time.perf_counter() - t0
+    dt = time.perf_counter() - t0
+    if proc.returncode == 0:
+        return "survived", "all tests passed", dt
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", proc.stdout, flags=re.M)
+    return "killed", failed[0] if failed else f"pytest exit {proc.returncode}", dt
+
+
+def compiled(path: Path) -> bool:
+    return "@njit" in path.read_text()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", help="comma-separated mutant ids")
+    ap.add_argument("--check", action="store_true", help="only check that every mutant applies")
+    ap.add_argument("--tests-from", metavar="REV", help="use the tests/ of this git revision")
+    ap.add_argument("--report", metavar="FILE", help="also write the report (Markdown) here")
+    args = ap.parse_args(argv)
+    sets, mutants = load(MUTANTS)
+    bad = check(mutants, ROOT / "src")
+    if bad:
+        print("\n".join(bad), file=sys.stderr)
+        return 1
+    if args.check:
+        print(f"{len(mutants)} mutants apply cleanly")
+        return 0
+    if args.only:
+        wanted = {s.strip() for s in args.only.split(",")}
+        unknown = wanted - {m.id for m in mutants}
+        if unknown:
+            print(f"unknown mutant ids: {sorted(unknown)}", file=sys.stderr)
+            return 2
+        mutants = [m for m in mutants if m.id in wanted]
+
+    repo = prepare(args.tests_from)
+    warm = SCRATCH / "numba-warm"
+    shutil.rmtree(warm, ignore_errors=True)
+    env = env_for(repo, warm)
+    where = subprocess.run([sys.executable, "-c", "import fraccrash; print(fraccrash.__file__)"], env=env,
+                           cwd=repo, capture_output=True, text=True, check=True).stdout.strip()
+    if not where.startswith(str(repo / "src")):
+        print(f"the scratch copy is not the one imported ({where}); is fraccrash installed non-editable?",
+              file=sys.stderr)
+        return 1
+
+    # baseline: every used test set passes unmutated (this also warms the numba cache)
+    used = sorted({m.tests for m in mutants})
+    base_time: dict[str, float] = {}
+    t_start = time.perf_counter()
+    for name in used:
+        status, detail, dt = run_tests(repo, sets[name], env, timeout=3600)
+        if status != "survived":
+            print(f"baseline: test set {name!r} does not pass unmutated: {detail}", file=sys.stderr)
+            return 1
+        base_time[name] = dt
+        print(f"baseline {name:<11} {dt:6.1f} s", flush=True)
+
+    outcomes: list[Outcome] = []
+    for k, m in enumerate(mutants, start=1):
+        target = repo / "src" / "fraccrash" / m.file
+        original = target.read_text()
+        st = target.stat()
+        target.write_text(original.replace(m.find, m.replace, 1))
+        cache = warm
+        if compiled(target):
+            cache = SCRATCH / "numba-cold"
+            shutil.rmtree(cache, ignore_errors=True)
+        try:
+            timeout = max(120.0, 3.0 * base_time[m.tests] + (30.0 if cache != warm else 0.0))
+            status, detail, dt = run_tests(repo, sets[m.tests], env_for(repo, cache), timeout)
+        finally:
+            target.write_text(original)
+            os.utime(target, ns=(st.st_atime_ns, st.st_mtime_ns))   # the warm cache stays valid
+        outcomes.append(Outcome(m, status, detail, dt))
+        mark = " (argued equivalent)" if m.equivalent else ""
+        print(f"[{k:3d}/{len(mutants)}] {m.id:<38} {status:<9} {dt:6.1f} s  {detail}{mark}", flush=True)
+    total = time.perf_counter() - t_start
+    shutil.rmtree(SCRATCH / "numba-cold", ignore_errors=True)
+
+    report = render(outcomes, total, args.tests_from)
+    print()
+    print(report)
+    if args.report:
+        Path(args.report).write_text(report)
+    return 0
+
+
+def render(outcomes: list[Outcome], total: float, tests_from: str | None) -> str:
+    counted = [o for o in outcomes if not o.mutant.equivalent]
+    killed = [o for o in counted if o.status in ("killed", "timeout")]
+    score = 100.0 * len(killed) / len(counted) if counted else float("nan")
+    lines = [f"# Mutation testing report ({'tests of ' + tests_from if tests_from else 'working-tree tests'})", "",
+             f"{len(outcomes)} mutants, {len(outcomes) - len(counted)} argued equivalent; "
+             f"killed {len(killed)} of {len(counted)} non-equivalent: **{score:.1f} %**. "
+             f"Wall time {total / 60:.1f} min.", "",
+             "| mutant | file | result | s | detail |", "|---|---|---|---|---|"]
+    for o in outcomes:
+        res = o.status + (" (equivalent)" if o.mutant.equivalent else "")
+        lines.append(f"| {o.mutant.id} | {o.mutant.file} | {res} | {o.seconds:.0f} | {o.detail} |")
+    surv = [o for o in outcomes if o.status in ("survived", "error")]
+    lines += ["", "## Survivors", ""]
+    if not surv:
+        lines.append("None.")
+    for o in surv:
+        why = o.mutant.equivalent.replace("\n", " ") if o.mutant.equivalent else "not equivalent: a test gap"
+        lines.append(f"- **{o.mutant.id}** ({o.mutant.file}): {why}")
+    wrongly = [o for o in outcomes if o.mutant.equivalent and o.status in ("killed", "timeout")]
+    if wrongly:
+        lines += ["", "Marked equivalent but killed (the argument is wrong, or a test is too strict):"]
+        lines += [f"- {o.mutant.id}: {o.detail}" for o in wrongly]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
