@@ -1,0 +1,93 @@
+"""Randomised cross-check: seeded random alpha = 1 models over the admissible space, pt2 and gl against
+the exact hybrid solution (tests/references/hybrid_ode.py, no fraccrash import).
+
+Each model has one or two rods (the second engaged by a gap or at a time), eps, tau_x > tau_f and mu
+drawn log-uniformly, and one of the three friction modes. The seeds are fixed so a failure is
+reproducible; the draw is not tuned to any case the other tests contain.
+"""
+
+import numpy as np
+import pytest
+from references.hybrid_ode import reference_solution
+
+import fraccrash as fc
+
+SEEDS = range(12)
+# Largest error constants over the seeds, measured (dt = 5e-4 and 2.5e-4), times 1.5:
+# pt2 x / dt^2 6.83, end time / dt^2 9.27; gl x / dt 0.351, end time / dt 4.17.
+PT2_X, PT2_END = 1.5 * 6.83, 1.5 * 9.27
+GL_X, GL_END = 1.5 * 0.351, 1.5 * 4.17
+
+
+def draw(seed):
+    rng = np.random.default_rng(1000 + seed)
+    n = int(rng.integers(1, 3))
+    rods = []
+    for i in range(n):
+        tau_x = float(10 ** rng.uniform(-0.5, 2.0))
+        tau_f = float(tau_x * 10 ** rng.uniform(-3.0, -0.5))
+        r = dict(eps=float(10 ** rng.uniform(-0.3, 0.7)), tau_x=tau_x, tau_f=tau_f)
+        if i == 0:
+            r["gap"] = 0.0
+        elif rng.uniform() < 0.5:
+            r["gap"] = float(rng.uniform(0.005, 0.05))
+        else:
+            r["engage_time"] = float(rng.uniform(0.005, 0.05))
+        rods.append(r)
+    mu = float(10 ** rng.uniform(-1.0, 1.0))
+    mode = ("after-approach", "always", "never")[seed % 3]
+    return rods, mu, mode
+
+
+def script_of(events):
+    """Section 2.2's script from the reference's event list (an independent reading)."""
+    engaged, contact, t_ae = set(), set(), None
+    for e in events:
+        if e.kind == "contact":
+            engaged.add(e.rod)
+            contact.add(e.rod)
+        elif e.kind == "recontact":
+            contact.add(e.rod)
+        elif e.kind == "separation":
+            contact.discard(e.rod)
+            if not contact and t_ae is not None:
+                return "separation", e.t
+        elif e.kind == "approach-end":
+            t_ae = e.t
+        elif e.kind == "capture":
+            if e.t == t_ae:
+                return "capture-approach", e.t
+            return ("capture-rebound-all" if contact == engaged else "capture-rebound-partial"), e.t
+    return "unfinished", None
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_random_alpha_one_model_meets_the_exact_solution(seed):
+    rods, mu, mode = draw(seed)
+    t_end = 1.5
+    ref = reference_solution(rods, mu, mode, t_end)
+    script, t_stop = script_of(ref.events)
+    model = fc.Model(rods=tuple(fc.Rod(f"r{i}", 1.0, r["tau_x"], r["tau_f"], r["eps"], gap=r.get("gap"),
+                                       engage_time=r.get("engage_time")) for i, r in enumerate(rods)),
+                     friction=fc.Friction(mu=mu, active=mode))
+    errs = {}
+    for scheme, steps in (("pt2", (5e-4, 2.5e-4)), ("gl", (5e-4, 2.5e-4))):
+        e = []
+        for dt in steps:
+            r = fc.simulate(model, scheme=scheme, dt=dt, t_end=t_end)
+            assert r.script.value == script, (seed, rods, mu, mode, scheme, dt, r.events, ref.events)
+            end = t_stop if t_stop is not None else t_end
+            k = r.t <= end - 2 * dt
+            e.append(np.abs(r.x[k] - ref.x_at(r.t[k])).max())
+            if t_stop is not None:
+                bound = PT2_END * dt**2 if scheme == "pt2" else GL_END * dt
+                assert abs(r.events[-1].t - t_stop) < bound, (seed, scheme, dt)
+            assert all(np.all(f >= 0.0) for f in r.forces.values())
+        errs[scheme] = e
+    p_pt2 = np.log2(errs["pt2"][0] / errs["pt2"][1])
+    assert 1.6 < p_pt2 < 2.5, (seed, errs)
+    assert max(e / h**2 for e, h in zip(errs["pt2"], (5e-4, 2.5e-4))) < PT2_X, (seed, errs)
+    # gl: first order means err <= C dt; its local order between two steps is not a clean 1 (the error
+    # constant moves with where the approach end falls in a step: 0.14 ... 0.25 dt for seed 8)
+    assert max(e / h for e, h in zip(errs["gl"], (5e-4, 2.5e-4))) < GL_X, (seed, errs)
+    assert errs["gl"][1] < errs["gl"][0], (seed, errs)
