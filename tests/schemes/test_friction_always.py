@@ -22,12 +22,16 @@ CASES = {
     "capture-at-approach-end": ([dict(eps=1.0, tau_x=3.0, tau_f=0.01, gap=0.01)], 1.0, 0.5, "capture-approach",
                                 [("contact", 0), ("approach-end", None), ("capture", None)]),
 }
-# Error constants measured at the finest step (pt2 dt = 1.25e-4, gl dt = 6.25e-5); the asserts allow 1.5 times:
-# pt2 x error / dt^2 and event error / dt^2; gl x error / dt and event error / dt.
+# Error constants measured (largest over the steps below); the asserts allow 1.5 times. x: at the finest
+# step; events: each on its own (error / dt^2 for pt2, error / dt for gl).
 PT2_X = {"reversal-then-capture": 13.5, "capture-at-approach-end": 0.133}      # measured 13.47, 0.133
-PT2_EV = {"reversal-then-capture": 127.0, "capture-at-approach-end": 0.30}    # measured 126.9, 0.299
 GL_X = {"reversal-then-capture": 0.30, "capture-at-approach-end": 0.064}      # measured 0.295, 0.0633
-GL_EV = {"reversal-then-capture": 2.95, "capture-at-approach-end": 0.39}      # measured 2.90, 0.387
+EVENTS = {
+    ("pt2", "reversal-then-capture"): {"contact": 0.222, "approach-end": 2.16, "separation": 3.04, "capture": 126.9},
+    ("gl", "reversal-then-capture"): {"contact": 0.0616, "approach-end": 0.262, "separation": 0.677, "capture": 2.90},
+    ("pt2", "capture-at-approach-end"): {"contact": 0.01, "approach-end": 0.299, "capture": 0.299},
+    ("gl", "capture-at-approach-end"): {"contact": 0.01, "approach-end": 0.387, "capture": 0.387},
+}
 
 
 def model_of(rods, mu):
@@ -40,11 +44,16 @@ def _errors(name, scheme, steps):
     ref = reference_solution(rods, mu, "always", t_end)
     model = model_of(rods, mu)
     ex, ee = EOCRecorder("max |x - x_ref|"), EOCRecorder("max |t_ev - t_ref|")
+    bounds = EVENTS[scheme, name]
     for dt in steps:
         r = fc.simulate(model, scheme=scheme, dt=dt, t_end=t_end)
         assert r.script.value == script
         ex.add(dt, np.abs(r.x - ref.x_at(r.t)).max())
-        ee.add(dt, max(abs(r.event_time(k, None if i is None else f"r{i}") - ref.first(k, i)) for k, i in compared))
+        errs = [abs(r.event_time(k, None if i is None else f"r{i}") - ref.first(k, i)) for k, i in compared]
+        ee.add(dt, max(errs))
+        scale = dt**2 if scheme == "pt2" else dt
+        for (k, _), e in zip(compared, errs):
+            assert e < 1.5 * bounds[k] * scale, (scheme, k, dt, e / scale)
     return ex, ee
 
 
@@ -54,7 +63,6 @@ def test_pt2_is_second_order_with_friction_from_the_start(name):
     assert 1.95 < ex.order < 2.05, ex.table()
     assert 1.95 < ee.order < 2.05, ee.table()
     assert ex.errors[-1] < 1.5 * PT2_X[name] * ex.steps[-1] ** 2, ex.table()
-    assert ee.errors[-1] < 1.5 * PT2_EV[name] * ee.steps[-1] ** 2, ee.table()
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -67,4 +75,3 @@ def test_gl_is_first_order_with_friction_from_the_start(name):
     ratios = np.array(ex.errors) / np.array(ex.steps)
     assert ratios.max() < 1.1 * ratios.min(), ex.table()   # measured: 0.289 ... 0.295 (reversal case)
     assert ex.errors[-1] < 1.5 * GL_X[name] * ex.steps[-1], ex.table()
-    assert ee.errors[-1] < 1.5 * GL_EV[name] * ee.steps[-1], ee.table()

@@ -31,9 +31,19 @@ CASES = {
                 [("approach-end", None), ("separation", 1), ("capture", None)]),
 }
 STEPS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)
-# Largest error / dt over STEPS, measured: (x, event times); the asserts allow 1.3 times.
-MEASURED = {"capture-rebound-all": (0.216, 1.13), "capture-rebound-partial": (0.438, 3.64),
-            "separation": (0.570, 1.96), "recontact": (0.187, 4.42), "by-time": (0.410, 3.49)}
+# Largest |error| / dt over STEPS, measured: x, and each compared event time; the asserts allow 1.3 times.
+MEASURED_X = {"capture-rebound-all": 0.216, "capture-rebound-partial": 0.438, "separation": 0.570,
+              "recontact": 0.187, "by-time": 0.410}
+MEASURED_EVENTS = {
+    "capture-rebound-all": {("contact", 1): 0.001, ("approach-end", None): 0.199, ("capture", None): 1.13},
+    "capture-rebound-partial": {("contact", 1): 0.001, ("approach-end", None): 0.199, ("separation", 1): 0.755,
+                                ("capture", None): 3.64},
+    "separation": {("contact", 1): 0.001, ("approach-end", None): 0.199, ("separation", 1): 0.629,
+                   ("separation", 0): 1.96},
+    "recontact": {("contact", 1): 0.009, ("approach-end", None): 0.119, ("separation", 0): 0.599,
+                  ("recontact", 0): 4.42, ("capture", None): 1.35},
+    "by-time": {("approach-end", None): 0.199, ("separation", 1): 0.743, ("capture", None): 3.49},
+}
 
 
 def model_of(rods, mu):
@@ -66,12 +76,13 @@ def test_alpha_one_hybrid_system_converges_at_first_order(name):
         ours = [(e.kind.value, None if e.rod is None else int(e.rod[1:]), e.t) for e in r.events]
         errs = [abs(first_event(ours, k, i) - first_event(ref_events, k, i)) for k, i in compared]
         eoc_ev.add(dt, max(errs))
+        for (k, i), e in zip(compared, errs):
+            # each event on its own: the slow crossings (capture, re-contact) must not hide the others
+            assert e < 1.3 * max(MEASURED_EVENTS[name][k, i], 0.01) * dt, (k, i, dt, e / dt)
     assert 0.9 < eoc_x.order < 1.1, eoc_x.table()
-    x_const, ev_const = MEASURED[name]
-    assert max(e / h for e, h in zip(eoc_x.errors, eoc_x.steps)) < 1.3 * x_const, eoc_x.table()
+    assert max(e / h for e, h in zip(eoc_x.errors, eoc_x.steps)) < 1.3 * MEASURED_X[name], eoc_x.table()
     # Event times are first order with a larger constant: a force reaching zero while the block barely
     # moves, or a capture at small rebound speed, is a slow crossing.
-    assert max(e / h for e, h in zip(eoc_ev.errors, eoc_ev.steps)) < 1.3 * ev_const, eoc_ev.table()
     assert eoc_ev.order > 0.6 and eoc_ev.errors[-1] < eoc_ev.errors[0] / 4, eoc_ev.table()
 
 
