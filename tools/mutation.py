@@ -19,8 +19,10 @@ This script:
 
 * copies src/, tests/, examples/ and pyproject.toml into a fixed scratch directory and runs pytest
   there with ``PYTHONPATH`` pointing at the copy (checked: ``fraccrash.__file__`` must be in it);
-* for a mutant in a module that defines compiled functions, uses an empty numba cache (everything is
-  recompiled, ~20 s); for pure-Python modules, a warm cache built by the unmutated baseline run;
+* for a mutant in a module whose compiled functions other compiled modules call (``_codes.py``,
+  ``fractional/``), uses an empty numba cache (everything is recompiled, ~20 s); for a kernel module
+  (``_pt2_kernel.py``, ``_gl_kernel.py``), a copy of the warm cache (numba recompiles the mutated
+  module only); for pure-Python modules, the warm cache the unmutated baseline run built;
 * runs only the test set the mutant names (the tests that target that module, fastest first) with
   ``-x``, so a killed mutant costs seconds; a mutant whose tests exceed 3x the baseline time (at
   least 120 s) counts as killed by timeout (a user would notice a hang too) and is reported as such;
@@ -47,6 +49,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MUTANTS = ROOT / "tools" / "mutants.toml"
 SCRATCH = Path(tempfile.gettempdir()) / "fraccrash-mutation"
+# compiled modules that no other compiled module calls: when one of them is mutated, numba's own source
+# stamp invalidates its cache entries, and every other entry of the warm cache stays valid
+LEAF_KERNELS = {"schemes/_pt2_kernel.py", "schemes/_gl_kernel.py"}
 
 
 @dataclass
@@ -92,9 +97,9 @@ def check(mutants: list[Mutant], src: Path) -> list[str]:
     return bad
 
 
-def prepare(tests_from: str | None) -> Path:
-    """A fresh copy of the project in SCRATCH/repo (mtimes kept, so numba's cache stamps stay valid)."""
-    repo = SCRATCH / "repo"
+def prepare(tests_from: str | None, scratch: Path) -> Path:
+    """A fresh copy of the project in scratch/repo (mtimes kept, so numba's cache stamps stay valid)."""
+    repo = scratch / "repo"
     if repo.exists():
         shutil.rmtree(repo)
     repo.mkdir(parents=True)
@@ -148,7 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="only check that every mutant applies")
     ap.add_argument("--tests-from", metavar="REV", help="use the tests/ of this git revision")
     ap.add_argument("--report", metavar="FILE", help="also write the report (Markdown) here")
+    ap.add_argument("--scratch", metavar="DIR", type=Path, default=SCRATCH,
+                    help=f"scratch directory (default {SCRATCH}); two runs at once need two")
     args = ap.parse_args(argv)
+    scratch = args.scratch.resolve()
     sets, mutants = load(MUTANTS)
     bad = check(mutants, ROOT / "src")
     if bad:
@@ -165,8 +173,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         mutants = [m for m in mutants if m.id in wanted]
 
-    repo = prepare(args.tests_from)
-    warm = SCRATCH / "numba-warm"
+    repo = prepare(args.tests_from, scratch)
+    warm = scratch / "numba-warm"
     shutil.rmtree(warm, ignore_errors=True)
     env = env_for(repo, warm)
     where = subprocess.run([sys.executable, "-c", "import fraccrash; print(fraccrash.__file__)"], env=env,
@@ -196,8 +204,10 @@ def main(argv: list[str] | None = None) -> int:
         target.write_text(original.replace(m.find, m.replace, 1))
         cache = warm
         if compiled(target):
-            cache = SCRATCH / "numba-cold"
+            cache = scratch / "numba-mutant"
             shutil.rmtree(cache, ignore_errors=True)
+            if m.file in LEAF_KERNELS:
+                shutil.copytree(warm, cache)
         try:
             timeout = max(120.0, 3.0 * base_time[m.tests] + (30.0 if cache != warm else 0.0))
             status, detail, dt = run_tests(repo, sets[m.tests], env_for(repo, cache), timeout)
@@ -208,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
         mark = " (argued equivalent)" if m.equivalent else ""
         print(f"[{k:3d}/{len(mutants)}] {m.id:<38} {status:<9} {dt:6.1f} s  {detail}{mark}", flush=True)
     total = time.perf_counter() - t_start
-    shutil.rmtree(SCRATCH / "numba-cold", ignore_errors=True)
+    shutil.rmtree(scratch / "numba-mutant", ignore_errors=True)
 
     report = render(outcomes, total, args.tests_from)
     print()

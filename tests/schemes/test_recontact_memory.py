@@ -95,3 +95,19 @@ def test_gl_recontact_keeps_the_memory_at_first_order(kv):
         low = 0.75 if (kv and key == "events") else 0.95
         assert low < e.order < 1.1, e.table()
         assert e.errors[-1] < 1.5 * BOUNDS["gl", kv][key] * STEPS[-1], e.table()
+
+
+@pytest.mark.parametrize("scheme", ["pt2", "gl"])
+@pytest.mark.parametrize("kv", [False, True], ids=["zener", "kelvin-voigt"])
+def test_separation_and_recontact_times_lie_in_the_step_where_the_force_changes(scheme, kv):
+    """Events agree with the arrays: a separation lies between the last node with force and the first
+    without, a re-contact between the last node without force and the first with it."""
+    rods = [dict(FRONT, tau_f=0.0) if kv else FRONT, BACK]
+    for dt in (1e-3, 7e-4, 5e-4):
+        r = fc.simulate(model_of(rods), scheme=scheme, dt=dt, t_end=T_END)
+        f = r.forces["r0"]
+        t_sep, t_rec = r.event_time("separation", "r0"), r.event_time("recontact", "r0")
+        k_sep = int(np.flatnonzero((r.t >= t_sep - 1e-12) & (f == 0.0))[0])      # first node without force
+        assert f[k_sep - 1] > 0.0 and r.t[k_sep - 1] - 1e-12 <= t_sep <= r.t[k_sep] + 1e-12, (dt, t_sep)
+        k_rec = int(np.flatnonzero((r.t > t_sep) & (f > 0.0))[0])               # first node with force again
+        assert f[k_rec - 1] == 0.0 and r.t[k_rec - 1] - 1e-12 <= t_rec <= r.t[k_rec] + 1e-12, (dt, t_rec)
