@@ -24,8 +24,9 @@ This script:
   (``_pt2_kernel.py``, ``_gl_kernel.py``), a copy of the warm cache (numba recompiles the mutated
   module only); for pure-Python modules, the warm cache the unmutated baseline run built;
 * runs only the test set the mutant names (the tests that target that module, fastest first) with
-  ``-x``, so a killed mutant costs seconds; a mutant whose tests exceed 3x the baseline time (at
-  least 120 s) counts as killed by timeout (a user would notice a hang too) and is reported as such;
+  ``-x``, so a killed mutant costs seconds; a mutant whose tests exceed 5x the baseline time (at
+  least 300 s) counts as killed by timeout (a user would notice a hang too) and is reported as such
+  (on a loaded machine, re-run timeouts with --only before believing them);
 * reports every mutant: killed (by which test), survived, or equivalent (argued in mutants.toml; run
   anyway, not counted in the score).
 
@@ -209,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
             if m.file in LEAF_KERNELS:
                 shutil.copytree(warm, cache)
         try:
-            timeout = max(120.0, 3.0 * base_time[m.tests] + (30.0 if cache != warm else 0.0))
+            timeout = max(300.0, 5.0 * base_time[m.tests] + (60.0 if cache != warm else 0.0))
             status, detail, dt = run_tests(repo, sets[m.tests], env_for(repo, cache), timeout)
         finally:
             target.write_text(original)
