@@ -6,6 +6,8 @@
     python tools/mutation.py --check              # only check that every mutant applies
     python tools/mutation.py --tests-from REV     # the same mutants against the tests of a git revision
     python tools/mutation.py --report mutation.md # also write the report as Markdown
+    python tools/mutation.py --render run.log     # the report again from a run's log (e.g. after an
+                                                  # equivalence argument in mutants.toml changed)
 
 Why a curated script and not mutmut or cosmic-ray: the code where a wrong number misleads a user is
 mostly numba-compiled (the pt2 and gl stepping loops, the SOE and Grünwald-Letnikov helpers). mutmut 3
@@ -154,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="only check that every mutant applies")
     ap.add_argument("--tests-from", metavar="REV", help="use the tests/ of this git revision")
     ap.add_argument("--report", metavar="FILE", help="also write the report (Markdown) here")
+    ap.add_argument("--render", metavar="LOG", type=Path, help="only render the report of a run's log")
     ap.add_argument("--scratch", metavar="DIR", type=Path, default=SCRATCH,
                     help=f"scratch directory (default {SCRATCH}); two runs at once need two")
     args = ap.parse_args(argv)
@@ -165,6 +168,12 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.check:
         print(f"{len(mutants)} mutants apply cleanly")
+        return 0
+    if args.render:
+        report = render_log(args.render, {m.id: m for m in mutants}, args.tests_from)
+        print(report)
+        if args.report:
+            Path(args.report).write_text(report)
         return 0
     if args.only:
         wanted = {s.strip() for s in args.only.split(",")}
@@ -227,6 +236,21 @@ def main(argv: list[str] | None = None) -> int:
     if args.report:
         Path(args.report).write_text(report)
     return 0
+
+
+LOG_LINE = re.compile(r"^\[\s*\d+/\d+\] (\S+)\s+(killed|survived|timeout|error)\s+([\d.]+) s  (.*?)"
+                      r"(?: \(argued equivalent\))?$")
+
+
+def render_log(log: Path, by_id: dict[str, Mutant], tests_from: str | None) -> str:
+    """The report of a finished run from its log lines, with the mutants' current arguments."""
+    outcomes = []
+    for line in log.read_text().splitlines():
+        m = LOG_LINE.match(line)
+        if m:
+            outcomes.append(Outcome(by_id[m.group(1)], m.group(2), m.group(4), float(m.group(3))))
+    wall = re.search(r"Wall time ([\d.]+) min", log.read_text())
+    return render(outcomes, 60 * float(wall.group(1)) if wall else float("nan"), tests_from)
 
 
 def render(outcomes: list[Outcome], total: float, tests_from: str | None) -> str:
