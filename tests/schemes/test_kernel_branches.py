@@ -60,3 +60,20 @@ def test_pt2_node_buffer_retry_still_meets_the_exact_solution():
     assert np.abs(raw.x[k] - ref.x_at(raw.t[k])).max() < 1e-7
     assert abs(raw.events[-1].t - ref.first("capture")) < 3e-5
     assert np.all(np.diff(raw.t) > 0)
+
+
+@pytest.mark.parametrize("scheme", ["pt2", "gl"])
+@pytest.mark.parametrize("ratio,script", [(0.95, "capture-approach"), (1.05, "capture-rebound-all")])
+def test_capture_at_the_approach_end_is_decided_by_the_friction_bound(scheme, ratio, script):
+    """At the approach end the block stays iff the net rod force |F| <= mu (eq. 14). With friction from
+    the approach end on, F(T2) does not depend on mu, so mu = F(T2) / ratio puts it 5 % either side."""
+    rods = [dict(eps=1.0, tau_x=3.0, tau_f=0.01, gap=0.0), dict(eps=2.5, tau_x=4.0, tau_f=0.07, gap=0.02)]
+    probe = reference_solution(rods, 1.0, "after-approach", 1.0, t_eval=np.array([0.0]))
+    mu = float(probe.f_at(probe.first("approach-end")).sum()) / ratio
+    ref = reference_solution(rods, mu, "after-approach", 1.0, t_eval=np.array([0.0]))
+    assert (ref.first("capture") == ref.first("approach-end")) == (script == "capture-approach")
+    m = fc.Model(rods=tuple(fc.Rod(f"r{i}", 1.0, r["tau_x"], r["tau_f"], r["eps"], gap=r["gap"])
+                            for i, r in enumerate(rods)), friction=fc.Friction(mu, "after-approach"))
+    r = fc.simulate(m, scheme=scheme, dt=2.5e-4, t_end=1.0)
+    assert r.script.value == script
+    assert r.event_time("capture") == pytest.approx(ref.first("capture"), abs=3e-3 if scheme == "gl" else 1e-5)
