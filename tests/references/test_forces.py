@@ -12,11 +12,12 @@ compare each rod's force with a solution that shares no code with them.
 import numpy as np
 import pytest
 from eoc import EOCRecorder
+from scipy.interpolate import CubicHermiteSpline
 
 import fraccrash as fc
 
 from .hybrid_ode import reference_solution
-from .laplace import one_rod_force_laplace, one_rod_velocity_laplace
+from .laplace import one_rod_force_laplace, one_rod_laplace, one_rod_velocity_laplace
 
 TIMES = np.array([0.01, 0.03, 0.05, 0.07])   # grid nodes of every step below
 # pt2 at alpha = 0.328 is pre-asymptotic above dt = 1e-4 in v and f (local orders 1.5 ... 1.8 there, from
@@ -83,3 +84,21 @@ def test_two_rods_force_and_velocity_against_the_hybrid_reference(scheme):
 
 # measured at dt = 1.25e-4 (asserts allow 1.5 times)
 HYBRID = {"pt2": dict(v=6.42e-6, f0=3.46e-5, f1=7.11e-4), "gl": dict(v=1.76e-3, f0=7.16e-3, f1=0.138)}
+
+
+def test_fractional_kelvin_voigt_rod_against_laplace():
+    """tau_f = 0 at alpha = 0.7: E(s) = eps (1 + tau_x s^alpha). pt2 uses the law in derivative form with
+    I^(1 - alpha); its documented order in x is 2 - alpha here (the force behaves like t^(1 - alpha))."""
+    alpha, tau_x = 0.7, 20.0
+    tt = np.array([0.02, 0.05, 0.08])
+    # the Talbot degree is given (the automatic choice needs tau_f > 0); doubling it changes nothing
+    ref = one_rod_laplace(tt, alpha, 1.0, tau_x, 0.0, degree=70)
+    assert np.abs(one_rod_laplace(tt, alpha, 1.0, tau_x, 0.0, degree=140) - ref).max() < 1e-13
+    model = fc.Model(rods=(fc.Rod("rod", alpha, tau_x, 0.0, 1.0, gap=0.0),))
+    eoc = EOCRecorder("pt2 |x - x_laplace|")
+    for dt in (4e-4, 2e-4, 1e-4, 5e-5):
+        r = fc.simulate(model, scheme="pt2", dt=dt, t_end=0.1)
+        assert r.script is fc.Script.UNFINISHED
+        eoc.add(dt, np.abs(CubicHermiteSpline(r.t, r.x, r.v)(tt) - ref).max())
+    assert abs(eoc.order - (2 - alpha)) < 0.1, eoc.table()       # measured 1.30
+    assert eoc.errors[-1] < 1.5 * 1.02e-6, eoc.table()              # measured 1.02e-6 at dt = 5e-5
