@@ -1,0 +1,37 @@
+"""The fit's Wald intervals: p +- t_{0.975, dof} stderr, with the standard errors of scipy's curve_fit.
+
+Data: the alpha = 1 one-rod closed form (tests/references/hybrid_ode.one_rod_expm, before the rod
+separates) with seeded Gaussian noise; 12 points and 2 free parameters leave dof = 10, where the
+Student quantile (2.228) and the normal one (1.960) differ by 14 %.
+"""
+
+import numpy as np
+import pytest
+from references.hybrid_ode import one_rod_expm
+from scipy import stats
+from scipy.optimize import curve_fit
+
+from fraccrash.data import Dataset
+from fraccrash.identify import fit, model_displacement
+from fraccrash.reproduce import one_rod_model
+
+T = np.linspace(0.008, 0.09, 12)
+SIGMA = 2e-4
+
+
+def test_wald_intervals_use_the_student_quantile_of_the_residual_dof():
+    x = one_rod_expm(T, 1.0, 25.0, 0.05)[0] + np.random.default_rng(21).normal(0.0, SIGMA, T.size)
+    r = fit(one_rod_model(1.0, 20.0, 0.08, 1.0), Dataset(T, x, "synthetic"), ["rod.tau_x", "rod.tau_f"], dt=1e-4,
+            starts=1)
+    assert r.dof == T.size - 2
+
+    def f(tt, tx, tf):
+        return model_displacement(one_rod_model(1.0, tx, tf, 1.0), tt, dt=1e-4)[0]
+
+    p, cov = curve_fit(f, T, x, p0=[r.params["rod.tau_x"], r.params["rod.tau_f"]], method="trf", diff_step=1e-6)
+    se = np.sqrt(np.diag(cov))
+    q = stats.t.ppf(0.975, T.size - 2)
+    for k, name in enumerate(["rod.tau_x", "rod.tau_f"]):
+        lo, hi = r.ci95[name]
+        assert (hi - lo) / 2 == pytest.approx(q * se[k], rel=0.02)
+        assert (lo + hi) / 2 == pytest.approx(p[k], rel=1e-4)
