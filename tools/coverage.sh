@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Line and branch coverage of fraccrash, one command (about 10-15 minutes on 2 cores):
+# Line and branch coverage of fraccrash, one command (about 7 minutes on 2 cores):
 #
 #   tools/coverage.sh            # report on the terminal
 #   tools/coverage.sh --html     # and htmlcov/index.html
