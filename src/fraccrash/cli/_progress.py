@@ -38,8 +38,12 @@ class ProgressBar:
             if self._bar is None:
                 from tqdm import tqdm
 
+                # a terminal that reports no size (a fresh pty, some CI consoles) gets 80 x 24: tqdm would
+                # otherwise take 0 rows and 0 columns and draw nothing at all
+                sized = self._columns() > 0
                 self._bar = tqdm(total=total, initial=done, desc=self.label, unit=self.unit, file=self.stream,
-                                 dynamic_ncols=True, leave=True, mininterval=0.1)
+                                 dynamic_ncols=sized, ncols=None if sized else 80, nrows=None if sized else 24,
+                                 leave=True, mininterval=0.1)
             if total != self._bar.total:
                 self._bar.total = total
             if note:
@@ -54,6 +58,14 @@ class ProgressBar:
             self.stream.write(f"{self.label}: {done}/{total} {self.unit}s ({pct:.0f}%, "
                               f"{time.perf_counter() - self._t0:.1f} s){tail}\n")
             self.stream.flush()
+
+    def _columns(self) -> int:
+        import os
+
+        try:
+            return os.get_terminal_size(self.stream.fileno()).columns
+        except (AttributeError, OSError, ValueError):
+            return 0
 
     def __call__(self, done: int, total: int, note: str = "") -> None:
         self.update(done, total, note)
