@@ -37,9 +37,9 @@ def test_csv_time_ms_accel_g_with_metadata(tmp_path):
     t = np.arange(-100, 1500) / FS
     a = _half_sine(t)
     f = _csv(tmp_path / "p.csv", ["time_ms", "accel_g", "note"], [(ti * 1e3, ai / G0, 1) for ti, ai in zip(t, a)],
-             comments=["v0_m_s: 15.5", "mass_kg = 1250"])
+             comments=["v0_m_s: 14.5", "mass_kg = 1250"])
     p = read_pulse(f)
-    assert (p.fmt, p.quantity, p.v0, p.mass) == ("csv", "acceleration", 15.5, 1250.0)
+    assert (p.fmt, p.quantity, p.v0, p.mass) == ("csv", "acceleration", 14.5, 1250.0)
     np.testing.assert_allclose(p.t, t, atol=1e-12)
     np.testing.assert_allclose(p.values, a, rtol=1e-10, atol=1e-9)
     m = metrics_of(process(p, cfc=None))
@@ -147,10 +147,11 @@ def test_iso_mme_ambiguous_and_missing_vehicle_channel(tmp_path):
     vals = _pulse_values()
     two = _iso(tmp_path / "two", [("10VEHCCG0000ACXA", "g", -0.02, vals, []),
                                   ("10VEHCCG0000ACXC", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="several vehicle longitudinal acceleration channels.*--channel"):
+    with pytest.raises(InputError,
+                       match="several vehicle structure longitudinal acceleration channels at the CG.*--channel"):
         read_pulse(two)
     none = _iso(tmp_path / "none", [("11HEAD0000H3ACXA", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="no vehicle longitudinal acceleration channel.*--channel"):
+    with pytest.raises(InputError, match="no vehicle structure longitudinal acceleration channel.*--channel"):
         read_pulse(none)
 
 
@@ -273,7 +274,7 @@ def test_pulse_command_missing_channel_exits_2(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["pulse", str(folder), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no vehicle longitudinal acceleration channel" in err
+    assert err.count("\n") == 1 and "no vehicle structure longitudinal acceleration channel" in err
     assert not out.exists()
 
 
