@@ -21,11 +21,15 @@ class EventKind(str, Enum):
     """The block sticks: v = 0 with the net rod force within the friction bound mu."""
     IMPACT_END = "impact-end"
     """The impact is over (T_f): capture, or every rod separated while the block moves away."""
+    YIELD = "yield"
+    """A rod's plastic slider starts to slip: its force reached f_y + H p while it is compressed further."""
+    YIELD_END = "yield-end"
+    """A slipping slider locks again: the rod starts to unload (its plastic set p stays)."""
 
 
 EVENT_CODES = (EventKind.CONTACT, EventKind.APPROACH_END, EventKind.SEPARATION, EventKind.RECONTACT,
-               EventKind.CAPTURE, EventKind.IMPACT_END)
-"""Kernel event codes 0..5 in order."""
+               EventKind.CAPTURE, EventKind.IMPACT_END, EventKind.YIELD, EventKind.YIELD_END)
+"""Kernel event codes 0..7 in order."""
 
 PHASES = ("free", "approach", "rebound", "capture", "separated")
 """Phase labels by kernel code: no rod in contact before the impact; v > 0; after T2; stuck; left the wall."""

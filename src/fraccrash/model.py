@@ -44,6 +44,10 @@ class Rod:
     """Block displacement at which the rod touches the wall (0 for the front rod); excludes engage_time."""
     engage_time: float | None = None
     """Time at which the rod touches the wall (the paper fixes T1 = 0.046); excludes gap."""
+    yield_force: float | None = None
+    """Yield force f_y > 0 of a plastic slider in series with the Zener element (issue 11); None: no slider."""
+    hardening: float | None = None
+    """Hardening stiffness H >= 0 of the slider (the yield force grows as f_y + H p); needs yield_force."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME_RULE.match(self.name) or self.name in _RESERVED:
@@ -64,6 +68,12 @@ class Rod:
             if t < 0:
                 raise InputError(f"{self.name}.engage_time", f"must be >= 0, got {t:g}")
             object.__setattr__(self, "engage_time", t)
+        _check_slider(self)
+
+    @property
+    def has_slider(self) -> bool:
+        """True when the rod carries a plastic slider (a yield force)."""
+        return self.yield_force is not None
 
     @property
     def law(self) -> ZenerLaw:
@@ -151,6 +161,7 @@ class Model:
         for r in self.rods:
             names += [f"{r.name}.{k}" for k in ("alpha", "tau_x", "tau_f", "eps")]
             names.append(f"{r.name}.gap" if r.gap is not None else f"{r.name}.engage_time")
+            names += [f"{r.name}.{k}" for k in ("yield_force", "hardening") if getattr(r, k) is not None]
         return names + ["friction.mu"]
 
     def value(self, dotted: str) -> float:
@@ -164,6 +175,8 @@ class Model:
         if key not in _ROD_NUMERIC:
             raise InputError(dotted, f"unknown rod parameter {key!r} (one of {', '.join(_ROD_NUMERIC)})")
         v = getattr(rod, key)
+        if v is None and key in ("yield_force", "hardening"):
+            raise InputError(dotted, f"rod {owner!r} has no {key} (no slider; set it in the model file)")
         if v is None:
             other = "engage_time" if key == "gap" else "gap"
             raise InputError(dotted, f"rod {owner!r} is engaged by {other}, not {key}")
@@ -200,7 +213,23 @@ class Model:
         return int(math.ceil(self.simulation.t_end / self.simulation.dt - 1e-9))
 
 
-_ROD_NUMERIC = ("alpha", "tau_x", "tau_f", "eps", "gap", "engage_time")
+_ROD_NUMERIC = ("alpha", "tau_x", "tau_f", "eps", "gap", "engage_time", "yield_force", "hardening")
+
+
+def _check_slider(rod: Rod) -> None:
+    """The slider's rules (issue 11): f_y > 0 finite, 0 <= H finite, hardening only with a yield force."""
+    if rod.yield_force is not None:
+        fy = check_finite(f"{rod.name}.yield_force", rod.yield_force)
+        if not fy > 0:
+            raise InputError(f"{rod.name}.yield_force", f"must be > 0, got {fy:g}")
+        object.__setattr__(rod, "yield_force", fy)
+    if rod.hardening is not None:
+        hh = check_finite(f"{rod.name}.hardening", rod.hardening)
+        if rod.yield_force is None:
+            raise InputError(f"{rod.name}.hardening", "needs yield_force (hardening of a slider the rod does not have)")
+        if hh < 0:
+            raise InputError(f"{rod.name}.hardening", f"must be >= 0, got {hh:g}")
+        object.__setattr__(rod, "hardening", hh)
 
 
 def _split(dotted: str) -> tuple[str, str]:

@@ -3,12 +3,14 @@
 Schema (dimensionless unless ``[units] system = "SI"``)::
 
     [simulation]            t_end (required), dt (required), scheme (optional)
-    [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time
+    [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time;
+                            optional yield_force and hardening (a plastic slider, issue 11)
     [friction]              mu (required in the table), active = "after-approach" | "always" | "never"
     [units]                 system = "SI", mass [kg], v0 [m/s], g [m/s^2] (default 9.81)
 
 In SI files a rod gives ``stiffness`` (N/m) instead of ``eps``, tau_x and tau_f are in s^alpha, t_end,
-dt and engage_time in s and gaps in m; they are converted with eqs. (6) and (16) on loading.
+dt and engage_time in s, gaps in m,
+yield_force in N and hardening in N/m; they are converted with eqs. (6) and (16) on loading.
 Unknown keys are errors: they are typos until proven otherwise.
 """
 
@@ -98,7 +100,8 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
 def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
     label = table.get("name") if isinstance(table.get("name"), str) else f"rods[{index}]"
     stiff_key = "stiffness" if units else "eps"
-    allowed = {k: True for k in (*_ROD_COMMON, stiff_key)} | {"gap": False, "engage_time": False}
+    allowed = {k: True for k in (*_ROD_COMMON, stiff_key)} | {"gap": False, "engage_time": False,
+                                                               "yield_force": False, "hardening": False}
     if units is None and "stiffness" in table:
         raise InputError(f"{label}.stiffness", "only SI model files ([units] system = \"SI\") take stiffness; use eps")
     if units is not None and "eps" in table:
@@ -116,6 +119,8 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
     stiffness = _num(f"{label}.{stiff_key}", table[stiff_key])
     gap = _num(f"{label}.gap", table["gap"]) if "gap" in table else None
     engage = _num(f"{label}.engage_time", table["engage_time"]) if "engage_time" in table else None
+    fy = _num(f"{label}.yield_force", table["yield_force"]) if "yield_force" in table else None
+    hard = _num(f"{label}.hardening", table["hardening"]) if "hardening" in table else None
     if units is not None:
         if not 0 < alpha <= 1:
             raise InputError(f"{label}.alpha", f"must be in (0, 1], got {alpha:g}")
@@ -126,8 +131,11 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
         stiffness = units.stiffness_to_eps(stiffness)
         gap = None if gap is None else gap / units.length
         engage = None if engage is None else engage / units.time
+        # the slider's force with the force scale m g, its hardening stiffness like the rod's (eq. 6)
+        fy = None if fy is None else fy / units.force
+        hard = None if hard is None else units.stiffness_to_eps(hard)
     return Rod(name=table["name"], alpha=alpha, tau_x=tau_x, tau_f=tau_f, eps=stiffness, gap=gap,
-               engage_time=engage)
+               engage_time=engage, yield_force=fy, hardening=hard)
 
 
 def _units(table: Any) -> SIUnits | None:
@@ -178,6 +186,7 @@ def dump_model(model: Model) -> str:
         lines += ["", "[[rods]]", f'name = "{r.name}"', f"alpha = {_fmt(r.alpha)}", f"tau_x = {_fmt(r.tau_x)}",
                   f"tau_f = {_fmt(r.tau_f)}", f"eps = {_fmt(r.eps)}"]
         lines.append(f"gap = {_fmt(r.gap)}" if r.gap is not None else f"engage_time = {_fmt(r.engage_time)}")
+        lines += [f"{k} = {_fmt(getattr(r, k))}" for k in ("yield_force", "hardening") if getattr(r, k) is not None]
     if model.friction.active != "never" or model.friction.mu:
         lines += ["", "[friction]", f"mu = {_fmt(model.friction.mu)}", f'active = "{model.friction.active}"']
     return "\n".join(lines) + "\n"

@@ -58,6 +58,9 @@ class EnergyAccount:
     """Work of friction, integral of q dx (>= 0: dissipated)."""
     residual: np.ndarray
     """KE(0) - KE - sum W_i - W_q."""
+    plastic: Mapping[str, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
+    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule; issue 11): the part of
+    W_i dissipated in its slider (W_i = int f_i dy_ve + int f_i dp_i, so the balance above still closes)."""
 
     @property
     def initial_kinetic(self) -> float:
@@ -67,7 +70,8 @@ class EnergyAccount:
         """The account at the last step, as written to summary.json."""
         return {"initial_kinetic": float(self.kinetic[0]), "kinetic": float(self.kinetic[-1]),
                 "absorbed": {k: float(v[-1]) for k, v in self.rods.items()},
-                "friction": float(self.friction[-1]), "residual": float(self.residual[-1])}
+                "friction": float(self.friction[-1]), "residual": float(self.residual[-1]),
+                **({"plastic": {k: float(v[-1]) for k, v in self.plastic.items()}} if self.plastic else {})}
 
 
 FORCE_TOL = 1e-12
@@ -211,6 +215,8 @@ class SimulationResult:
     """The friction bound of the model (for the capture check); None: not checked."""
     energy_tolerance: float = 1e-9
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
+    plastic: Mapping[str, np.ndarray] | None = None
+    """Plastic set p of each rod by rod name (issue 11: y = y_ve + p, p never decreases); None: no slider."""
     energy: EnergyAccount = field(init=False)
     """Energy account over time."""
     invariants: Invariants = field(init=False)
@@ -227,10 +233,14 @@ class SimulationResult:
         left = self.forces_left or {}
         rods = {k: cumulative_work(f, self.x, left.get(k)) for k, f in self.forces.items()}
         wq = friction_work(self.friction, self.x)
+        wp = {}
+        if self.plastic is not None:
+            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
+            wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}
         residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
         object.__setattr__(self, "energy", EnergyAccount(
             kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
-            friction=_frozen(wq), residual=_frozen(residual)))
+            friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp)))
         inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
                                self.energy_tolerance)
         object.__setattr__(self, "invariants", inv)
@@ -243,6 +253,15 @@ class SimulationResult:
         """(time, x) of the maximum displacement."""
         i = int(np.argmax(self.x))
         return float(self.t[i]), float(self.x[i])
+
+    @property
+    def permanent_crush(self) -> tuple[str | None, float]:
+        """(rod, p) for the front rod, the first one to touch the wall: its final plastic set is the
+        permanent crush a tape measure finds after the test (issue 11); p = 0 without a slider."""
+        first = next((e.rod for e in self.events if e.kind is EventKind.CONTACT), None)
+        if first is None or self.plastic is None:
+            return first, 0.0
+        return first, float(self.plastic[first][-1])
 
     @property
     def final(self) -> tuple[float, float, float]:
@@ -270,12 +289,17 @@ class SimulationResult:
         out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.status,
                "events": [e.as_dict() for e in self.events],
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
+               **self._plastic_summary(),
                "forces_final": self.forces_final, "energy": self.energy.final(),
                "invariants": self.invariants.as_dict()}
         if self.units is not None:
             u = self.units
             out["si"] = {"mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g,
                          "max_crush": {"t_s": tm * u.time, "x_m": xm * u.length},
+                         **({"permanent_crush": {"rod": self.permanent_crush[0],
+                                                 "x_m": self.permanent_crush[1] * u.length},
+                             "plastic_set_final_m": {k: float(p[-1]) * u.length for k, p in self.plastic.items()}}
+                            if self.plastic is not None else {}),
                          "final": {"t_s": tf * u.time, "x_m": xf * u.length, "v_m_s": vf * u.velocity},
                          "forces_final_N": {k: v * u.force for k, v in self.forces_final.items()},
                          "energy_J": {"initial_kinetic": 0.5 * u.mass * u.v0**2,
@@ -283,6 +307,14 @@ class SimulationResult:
                                                    for k, w in self.energy.rods.items()},
                                       "friction": float(self.energy.friction[-1]) * u.mass * u.v0**2}}
         return out
+
+    def _plastic_summary(self) -> dict:
+        """summary.json's permanent crush (beside the maximum dynamic crush) and plastic sets, with sliders."""
+        if self.plastic is None:
+            return {}
+        rod, p = self.permanent_crush
+        return {"permanent_crush": {"rod": rod, "x": p},
+                "plastic_set_final": {k: float(v[-1]) for k, v in self.plastic.items()}}
 
     def resample(self, dt: float | None = None) -> dict[str, np.ndarray]:
         """t, x, v, a, q and the forces on the uniform grid k*dt (default: the run's nominal step).
@@ -311,6 +343,8 @@ class SimulationResult:
         """The trajectory as named columns (the layout of trajectory.csv)."""
         cols: dict[str, np.ndarray] = {"t": self.t, "x": self.x, "v": self.v, "a": self.a}
         cols.update({f"f_{k}": v for k, v in self.forces.items()})
+        if self.plastic is not None:
+            cols.update({f"p_{k}": v for k, v in self.plastic.items()})
         cols["q"] = self.friction
         cols["phase"] = self.phase
         if self.units is not None:
@@ -318,6 +352,8 @@ class SimulationResult:
             cols.update({"t_s": self.t * u.time, "x_m": self.x * u.length, "v_m_s": self.v * u.velocity,
                          "a_m_s2": self.a * u.acceleration})
             cols.update({f"f_{k}_N": v * u.force for k, v in self.forces.items()})
+            if self.plastic is not None:
+                cols.update({f"p_{k}_m": v * u.length for k, v in self.plastic.items()})
             cols["q_N"] = self.friction * u.force
         return cols
 

@@ -28,6 +28,10 @@ def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None
         if r.engage_time is not None and r.engage_time >= settings.t_end:
             raise InputError(f"{r.name}.engage_time", "must be < t_end")
     method = get_scheme(settings.scheme)
+    for r in model.rods:
+        if r.has_slider and not method.supports_slider:
+            raise InputError(f"{r.name}.yield_force", f"scheme {method.name!r} has no plastic slider; use scheme "
+                             "'pt2' (the default) for rods that yield, or remove yield_force")
     raw = method.integrate(model, settings.dt, settings.t_end)
     names = tuple(r.name for r in model.rods)
     return SimulationResult(scheme=method.name, dt=settings.dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
@@ -36,4 +40,6 @@ def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None
                             script=classify(raw.events, names), status=raw.status, units=model.units,
                             forces_left=None if raw.forces_left is None else
                             {n: raw.forces_left[i] for i, n in enumerate(names)},
-                            mu=model.friction.mu, energy_tolerance=method.energy_tolerance)
+                            mu=model.friction.mu, energy_tolerance=method.energy_tolerance,
+                            plastic=None if raw.plastic is None else
+                            {n: raw.plastic[i] for i, n in enumerate(names)})

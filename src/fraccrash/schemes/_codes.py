@@ -19,6 +19,8 @@ EV_SEPARATION = 2
 EV_RECONTACT = 3
 EV_CAPTURE = 4
 EV_IMPACT_END = 5
+EV_YIELD = 6
+EV_YIELD_END = 7
 
 # Phase codes: indices into fraccrash.events.PHASES
 PH_FREE = 0
@@ -70,6 +72,13 @@ def rod_arrays(model: Model) -> tuple[np.ndarray, ...]:
             np.array([r.tau_f for r in rods]), np.array([r.eps for r in rods]),
             np.array([np.nan if r.gap is None else r.gap for r in rods]),
             np.array([np.nan if r.engage_time is None else r.engage_time for r in rods]))
+
+
+def slider_arrays(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """(f_y, H) per rod; f_y = inf and H = 0 for a rod without a plastic slider (issue 11)."""
+    rods = model.rods
+    return (np.array([np.inf if r.yield_force is None else r.yield_force for r in rods]),
+            np.array([0.0 if r.hardening is None else r.hardening for r in rods]))
 
 
 def decode_events(model: Model, ev_t: np.ndarray, ev_kind: np.ndarray, ev_rod: np.ndarray,

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._jit import njit
 from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_RECONTACT,  # noqa: F401
-                     EV_SEPARATION, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER, PH_APPROACH, PH_CAPTURE,
+                     EV_SEPARATION, EV_YIELD, EV_YIELD_END, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER, PH_APPROACH, PH_CAPTURE,
                      PH_FREE, PH_REBOUND, PH_SEPARATED, ST_CAPTURE, ST_EVENT_OVERFLOW, ST_SEPARATION,
                      ST_T_END)
 from ._codes import phase_code
@@ -45,6 +45,8 @@ _C_SEPARATION = 1
 _C_RECONTACT = 2
 _C_STOP = 3
 _C_STOP0 = 4     # a stop in a step that starts at v = 0 (slip from rest): psi = -s v / tau
+_C_YIELD = 5     # a locked slider starts to slip: psi = f_trial - (f_y + H p)
+_C_YIELD_END = 6  # a slipping slider locks (the rod unloads): psi = -p' at the step's end (see _psi)
 
 
 @njit
@@ -181,13 +183,21 @@ def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
 
 
 @njit
-def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
+def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     """One tentative step of size tau from node n (nothing committed). Returns (x1, v1, a1).
 
     Packed arrays (few arguments keep the call cheap): nodes = (t, x, v, a); rp[i] = (kind, ka,
     1/Gamma(ka), no-memory, tau_x, tau_f, eps, g_i, y_n, uniform weights x4, f_n, contact_n); ri[i] = (engaged, start,
     merged index, sort slot, K); soe = (lambda, w, U, w exp(-2 lambda h)); mem = (m left, m right);
-    wk = (A, B, breakpoint, f, y, m, free-end gap) of the step. rp[i, 13:15] = (f, in contact) at node n.
+    wk = (A, B, breakpoint, f, y, m, free-end gap, p, yield function, yield breakpoint) of the step.
+    rp[i, 13:15] = (f, in contact) at node n.
+
+    Plastic slider (issue 11): rp[i, 15:21] = (f_y (inf: none), H, p_n, slipping at n, p' on the last
+    step, length of the last step if the slider slipped through it, else 0). y is the
+    viscoelastic part y_ve = x - g - p; with the locked trial f_tr = A (x - g - p_n) + B and
+    fY = f_y + H p_n the slider slips by dp = max(0, f_tr - fY)/(A + H) (then f = fY + H dp), so each rod's
+    force is monotone piecewise linear in x_{n+1} with breakpoints at f = 0 and at f = fY (slope A, then
+    A H/(A + H)); ``so`` (2R) holds the sorted breakpoints (k < R: f = 0 of rod k; R + k: yield of rod k).
     """
     R = rp.shape[0]
     t = nodes[0]
@@ -198,6 +208,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
     A = wk[0]
     B = wk[1]
     bp = wk[2]
+    by = wk[9]
     tnew = t[n] + tau
     for i in range(R):
         if ri[i, 0] == 0:
@@ -205,8 +216,11 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         tx = rp[i, 4]
         ep = rp[i, 6]
         if rp[i, 0] == 2.0:
-            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn, rp[i, 13], rp[i, 14] != 0.0)
-            bp[i] = rp[i, 7] - B[i] / A[i]
+            # y_ve' = v - p' at the node (p' = 0 unless the slider slips; only the exponential branch uses it)
+            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn - rp[i, 19], rp[i, 13], rp[i, 14] != 0.0)
+            bp[i] = _gref(rp, i) - B[i] / A[i]
+            if rp[i, 15] < math.inf:
+                by[i] = bp[i] + (rp[i, 15] + rp[i, 16] * rp[i, 17]) / A[i]
             continue
         H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
         if rp[i, 0] == 0.0:
@@ -216,34 +230,41 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         else:
             A[i] = ep * (1.0 + 2.0 * tx * c0 / tau)
             B[i] = ep * tx * (H - c0 * (2.0 * rp[i, 8] / tau + mR[i, n]))
-        bp[i] = rp[i, 7] - B[i] / A[i]
+        bp[i] = _gref(rp, i) - B[i] / A[i]
+        if rp[i, 15] < math.inf:
+            by[i] = bp[i] + (rp[i, 15] + rp[i, 16] * rp[i, 17]) / A[i]
     if stuck:
         x1 = xn
     else:
         cc = 0.25 * tau * tau
         r = xn + tau * vn + cc * (an - q_now)
-        # x1 + cc sum_i A_i max(0, x1 - bp_i) = r: piecewise linear and increasing, solved exactly
+        # x1 + cc sum_i f_i(x1) = r, each f_i monotone piecewise linear (slope A_i from bp_i; A_i H_i/(A_i + H_i)
+        # from by_i with a slider): piecewise linear and increasing, solved exactly over the sorted breakpoints
         m = 0
         for i in range(R):
             if ri[i, 0] != 0:
-                k = m
-                while k > 0 and bp[ri[k - 1, 3]] > bp[i]:
-                    ri[k, 3] = ri[k - 1, 3]
-                    k -= 1
-                ri[k, 3] = i
-                m += 1
+                m = _insert(so, m, i, bp[i], bp, by, R)
+                if rp[i, 15] < math.inf:
+                    m = _insert(so, m, R + i, by[i], bp, by, R)
         S = 0.0
         T = 0.0
         x1 = r
         done = False
         for k in range(m):
-            i = ri[k, 3]
+            e = so[k]
+            if e < R:
+                b = bp[e]
+                d = A[e]
+            else:
+                e -= R
+                b = by[e]
+                d = -A[e] * A[e] / (A[e] + rp[e, 16])
             x1 = (r + cc * T) / (1.0 + cc * S)
-            if x1 <= bp[i]:
+            if x1 <= b:
                 done = True
                 break
-            S += A[i]
-            T += A[i] * bp[i]
+            S += d
+            T += d * b
         if not done:
             x1 = (r + cc * T) / (1.0 + cc * S)
     F = 0.0
@@ -251,10 +272,19 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         if ri[i, 0] == 0:
             wk[3, i] = 0.0
             continue
-        g = rp[i, 7]
+        g = _gref(rp, i)
         y = x1 - g
         tr = A[i] * y + B[i]
         wk[6, i] = y - (bp[i] - g)
+        wk[7, i] = rp[i, 17]
+        if rp[i, 15] < math.inf:
+            fY = rp[i, 15] + rp[i, 16] * rp[i, 17]
+            wk[8, i] = tr - fY
+            if tr > fY:
+                dp = (tr - fY) / (A[i] + rp[i, 16])
+                tr = fY + rp[i, 16] * dp
+                y -= dp
+                wk[7, i] = rp[i, 17] + dp
         if tr > 0.0:
             wk[3, i] = tr
         else:
@@ -273,7 +303,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
     for i in range(R):
-        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0:
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 17]:
             # a Kelvin-Voigt rod in contact: y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
             # v1 algebraically, but its parasitic root -1 would carry the rounding of the difference on
             # undamped (a +-1e-9 force ringing that spoils slow separation crossings): keep v1 itself
@@ -305,14 +335,54 @@ def _kv_grade_start(i, tc, h, t_end, alpha, kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r
 
 
 @njit
-def _psi(ctype, rod, s, x1, v1, gap, o_gap, tau):
-    """Event functions, normalised so that the event has happened when psi > 0."""
+def _gref(rp, i):
+    """The reference position of rod i's viscoelastic part: its gap, plus its plastic set with a slider."""
+    if rp[i, 15] < math.inf:
+        return rp[i, 7] + rp[i, 17]
+    return rp[i, 7]
+
+
+@njit
+def _insert(so, m, e, key, bp, by, R):
+    """Insert breakpoint e (k < R: bp[k]; R + k: by[k]) with value ``key`` into the sorted so[:m] (stable)."""
+    k = m
+    while k > 0:
+        o = so[k - 1]
+        ko = bp[o] if o < R else by[o - R]
+        if not ko > key:
+            break
+        so[k] = o
+        k -= 1
+    so[k] = e
+    return m + 1
+
+
+@njit
+def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
+    """Event functions, normalised so that the event has happened when psi > 0.
+
+    The slider's end of slip (yield-end) is p' = 0: p' at the step's end is taken from the quadratic through
+    p_{n-1}, p_n and the trial's p_{n+1} (second order, so the event time is); in the first step after the
+    onset, where p' jumped, the locked trial falling back below the yield force (f_y + H p_n) instead.
+    In a step shorter than 1e-6 dt both are rounding noise: the slider keeps slipping through it.
+    """
     if ctype == _C_CONTACT:
         return x1 - gap[rod]
     if ctype == _C_SEPARATION:
-        return -o_gap[rod]
+        return -wk[6, rod]
     if ctype == _C_RECONTACT:
-        return o_gap[rod]
+        return wk[6, rod]
+    if ctype == _C_YIELD:
+        return wk[8, rod]
+    if ctype == _C_YIELD_END:
+        if tau < 1e-6 * h:
+            return -1.0
+        h1 = rp[rod, 20]
+        if h1 <= 0.0:
+            return -wk[8, rod]
+        d2 = wk[7, rod] - rp[rod, 17]
+        d1 = rp[rod, 19] * h1
+        return -(d2 * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau)))
     if ctype == _C_STOP0:
         return -s * v1 / tau
     return -s * v1
@@ -321,12 +391,13 @@ def _psi(ctype, rod, s, x1, v1, gap, o_gap, tau):
 @njit
 def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga, nomem, trel,
             mu, friction_mode, use_soe, n_direct, grade_theta, grade_ratio, kv_t,
-            lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod):
+            lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
     ``nodes`` (4, cap) receives t, x, v, a; q, phase and f (rods, cap) too, up to the returned last
     index; ``fl`` (rods, cap) the left limits of the forces at the nodes (they differ from f where a
     Kelvin-Voigt force jumps, at a contact or re-contact). q[n] is the friction acting on [t_n, t_{n+1}].
+    ``fy``, ``hard`` (rods): each rod's slider (f_y = inf: none); ``pl`` (rods, cap) receives the plastic sets.
     Returns (last index, number of events, status).
     """
     R = alpha.size
@@ -344,9 +415,11 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     soe[1] = wts
     U = soe[2]
     uni_ew2 = soe[3]
-    rp = np.zeros((R, 15))
+    rp = np.zeros((R, 21))
     ri = np.zeros((R, 5), dtype=np.int64)
-    wk = np.zeros((7, R))
+    wk = np.zeros((10, R))
+    so = np.zeros(2 * R, dtype=np.int64)
+    has_sl = np.zeros(R, dtype=np.bool_)
     for i in range(R):
         rp[i, 0] = kind[i]
         rp[i, 1] = ka[i]
@@ -355,6 +428,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         rp[i, 4] = tau_x[i]
         rp[i, 5] = tau_f[i]
         rp[i, 6] = eps[i]
+        rp[i, 15] = fy[i]
+        rp[i, 16] = hard[i]
+        has_sl[i] = fy[i] < math.inf
+        wk[9, i] = math.inf
         ri[i, 4] = Ks[i]
     uni_E = np.zeros((R, Kmax))
     uni_P0 = np.zeros((R, Kmax))
@@ -399,10 +476,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     o_y = wk[4]
     o_m = wk[5]
     o_gap = wk[6]
-    c_type = np.zeros(2 * R + 1, dtype=np.int64)
-    c_rod = np.zeros(2 * R + 1, dtype=np.int64)
-    c_psi0 = np.zeros(2 * R + 1)
-    c_hit = np.zeros(2 * R + 1, dtype=np.bool_)
+    c_type = np.zeros(3 * R + 1, dtype=np.int64)
+    c_rod = np.zeros(3 * R + 1, dtype=np.int64)
+    c_psi0 = np.zeros(3 * R + 1)
+    c_hit = np.zeros(3 * R + 1, dtype=np.bool_)
 
     nev = 0
     s = 1.0                                   # direction of motion
@@ -468,7 +545,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if tg > t[n] + tol_t and tg < target:
                     target = tg
         tau = target - t[n]
-        x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
+        x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
         # -- event candidates in this step ------------------------------------------------------
         nc = 0
         for i in range(R):
@@ -479,6 +556,16 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     c_psi0[nc] = x[n] - gap[i]
                     nc += 1
             elif contact[i]:
+                if has_sl[i]:
+                    # the slider's events come before a separation at the same instant (it must lock first)
+                    c_rod[nc] = i
+                    if rp[i, 18] == 0.0:
+                        c_type[nc] = _C_YIELD
+                        c_psi0[nc] = min(rp[i, 13] - (rp[i, 15] + rp[i, 16] * rp[i, 17]), 0.0)
+                    else:
+                        c_type[nc] = _C_YIELD_END
+                        c_psi0[nc] = -1.0   # f = fY at a slipping node: a sign marker (located by bisection)
+                    nc += 1
                 c_type[nc] = _C_SEPARATION
                 c_rod[nc] = i
                 c_psi0[nc] = -gapn[i]
@@ -504,7 +591,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         best_c = -1
         immediate = -1
         for c in range(nc):
-            p1 = _psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap, tau)
+            p1 = _psi(c_type[c], c_rod[c], s, x1, v1, gap, wk, tau, rp, h)
             p0 = c_psi0[c]
             if p1 > 0.0 and p0 <= 0.0:
                 if p0 == 0.0:
@@ -520,10 +607,10 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     if hi - lo <= 1e-13 * tau:
                         break
                     cpt = (lo * fhi - hi * flo) / (fhi - flo)
-                    if not (cpt > lo and cpt < hi):
+                    if c_type[c] == _C_YIELD_END or not (cpt > lo and cpt < hi):
                         cpt = 0.5 * (lo + hi)
-                    xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
-                    fc = _psi(c_type[c], c_rod[c], s, xc, vc, gap, o_gap, cpt)
+                    xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
+                    fc = _psi(c_type[c], c_rod[c], s, xc, vc, gap, wk, cpt, rp, h)
                     if fc > 0.0:
                         hi = cpt
                         fhi = fc
@@ -543,6 +630,11 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             # the event happens at node n itself (e.g. a rod engaged while the block moves away)
             c = immediate
             i = c_rod[c]
+            if c_type[c] == _C_YIELD:
+                # the rod is at its yield force at node n and loads further: it slips from here
+                rp[i, 18] = 1.0
+                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_YIELD, i)
+                continue
             if c_type[c] == _C_SEPARATION:
                 contact[i] = False
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_SEPARATION, i)
@@ -574,9 +666,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         if best_c >= 0:
             tau = best
             target = t[n] + tau
-            x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk)
+            x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
         for c in range(nc):
-            c_hit[c] = (c == best_c) or (_psi(c_type[c], c_rod[c], s, x1, v1, gap, o_gap, tau) > 0.0
+            c_hit[c] = (c == best_c) or (_psi(c_type[c], c_rod[c], s, x1, v1, gap, wk, tau, rp, h) > 0.0
                                          and c_psi0[c] <= 0.0)
         # -- commit node n + 1 ----------------------------------------------------------------------
         n1 = n + 1
@@ -588,6 +680,13 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         for i in range(R):
             f[i, n1] = o_f[i]
             fl[i, n1] = o_f[i]
+            if has_sl[i] and engaged[i]:
+                if tau > 1e-9 * h:
+                    dpi = wk[7, i] - rp[i, 17]
+                    rp[i, 19] = dpi / tau
+                    rp[i, 20] = tau if (rp[i, 18] != 0.0 and dpi > 0.0) else 0.0
+                rp[i, 17] = wk[7, i]
+            pl[i, n1] = rp[i, 17]
             if engaged[i]:
                 mL[i, n1] = o_m[i]
                 mR[i, n1] = o_m[i]
@@ -653,6 +752,14 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
+            elif c_type[c] == _C_YIELD:
+                rp[i, 18] = 1.0
+                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
+            elif c_type[c] == _C_YIELD_END:
+                rp[i, 18] = 0.0
+                rp[i, 19] = 0.0
+                rp[i, 20] = 0.0
+                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD_END, i)
             elif c_type[c] == _C_STOP or c_type[c] == _C_STOP0:
                 stop_hit = True
         F = 0.0

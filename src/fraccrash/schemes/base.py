@@ -24,6 +24,10 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    friction acting on [t_n, t_{n+1}]; a scheme whose forces jump at nodes returns their left limits in
    ``forces_left``.
 7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere.
+8. Set ``supports_slider = True`` only if the scheme integrates rods with a plastic slider
+   (``Rod.yield_force``, issue 11) and returns their plastic sets in ``RawTrajectory.plastic`` with
+   the ``yield`` / ``yield-end`` events; :func:`~fraccrash.simulate.simulate` refuses such a model for
+   any other scheme before the run starts.
 """
 
 from __future__ import annotations
@@ -64,6 +68,8 @@ class RawTrajectory:
     forces_left: np.ndarray | None = None
     """Left limits of the rod forces at the nodes, shape (rods, n), where a force jumps at a node (a
     Kelvin-Voigt rod's contact); None: the forces are continuous at every node."""
+    plastic: np.ndarray | None = None
+    """Plastic set p of each rod's slider, shape (rods, n) (issue 11); None: the model has no slider."""
 
 
 class Scheme(ABC):
@@ -73,6 +79,7 @@ class Scheme(ABC):
     order: float = 0.0
     description: str = ""
     energy_tolerance: float = 1e-9
+    supports_slider: bool = False
 
     @abstractmethod
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:

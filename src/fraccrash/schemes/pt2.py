@@ -60,7 +60,7 @@ from ..errors import InputError
 from ..fractional.soe import soe_kernel
 from ..model import Model
 from . import _pt2_kernel as K
-from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays
+from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays, slider_arrays
 from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
@@ -88,6 +88,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rods = model.rods
     R = len(rods)
     alpha, tau_x, tau_f, eps, gap, eng = rod_arrays(model)
+    fy, hard = slider_arrays(model)
     # Every rod is integrated with its own law. tau_f > 0, alpha = 1: the exact relaxation within the step
     # (KIND_ZENER1); tau_f > 0, alpha < 1: the product-trapezoidal integral form (KIND_ZENER); tau_f = 0:
     # the Kelvin-Voigt derivative form (KIND_KV). No rod is switched to another law (issue 9).
@@ -123,11 +124,12 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
         ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
+        pl = np.zeros((R, cap))
         last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
                                       float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
                                       int(n_direct), float(grade_theta), float(grade_ratio),
                                       K.KV_GRADE_T if grade else 0.0,
-                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod)
+                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
@@ -136,7 +138,8 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t[:m].copy(), x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(), forces=f[:, :m].copy(),
                          forces_left=fl[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
-                         events=events, status=STATUS[status])
+                         events=events, status=STATUS[status],
+                         plastic=pl[:, :m].copy() if np.any(np.isfinite(fy)) else None)
 
 
 @register_scheme
@@ -148,6 +151,7 @@ class PT2Scheme(Scheme):
     description = "second-order product-trapezoidal + Newmark, events located inside the step, SOE fast memory"
     # trapezoidal mechanics and trapezoidal work integrals conserve the account to rounding (<= 1.4e-13 measured)
     energy_tolerance = 1e-9
+    supports_slider = True
 
     def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True) -> None:
         self.memory = memory
