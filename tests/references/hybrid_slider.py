@@ -83,7 +83,7 @@ def solve(rods: list[SliderRod], mu: float = 0.0, active: str = "never", t_end: 
         F = 0.0
         q = mu * s if fric_on else 0.0
         for i, r in enumerate(rods):
-            f, y, p = z[iF + i], z[iY + i], z[iP + i]
+            f, y = z[iF + i], z[iY + i]
             if mode[i] == LOCKED:
                 dz[iF + i] = (r.eps * (y + r.tau_x * v) - f) / r.tau_f
                 dz[iY + i] = v

@@ -18,7 +18,8 @@ import numpy as np
 
 from .._jit import njit
 from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_RECONTACT,  # noqa: F401
-                     EV_SEPARATION, EV_YIELD, EV_YIELD_END, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER, PH_APPROACH, PH_CAPTURE,
+                     EV_SEPARATION, EV_YIELD, EV_YIELD_END, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER,
+                     PH_APPROACH, PH_CAPTURE,
                      PH_FREE, PH_REBOUND, PH_SEPARATED, ST_CAPTURE, ST_EVENT_OVERFLOW, ST_SEPARATION,
                      ST_T_END)
 from ._codes import phase_code

@@ -1,0 +1,157 @@
+"""The plastic slider (issue 11) in scheme pt2, against references that share no code with it.
+
+* an independent alpha = 1 hybrid reference (tests/references/hybrid_slider.py: solve_ivp segments with
+  event functions) for one and two rods, with and without friction: observed order of x and of the
+  yield / yield-end times (log-log slope fits), energy and plastic work;
+* the closed forms of the issue for a very stiff rod (eps -> infinity, checked to converge like 1/eps);
+* f_y -> infinity (1e300) gives today's rods bit for bit within the same code;
+* gl and paper refuse a model with a slider before any work.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fraccrash.errors import InputError
+from fraccrash.events import EventKind
+from fraccrash.model import Friction, Model, Rod, Simulation
+from fraccrash.simulate import simulate
+
+from references.hybrid_slider import SliderRod, solve
+
+
+def _ref_rods(model):
+    return [SliderRod(r.tau_x, r.tau_f, r.eps, r.gap, r.engage_time,
+                      math.inf if r.yield_force is None else r.yield_force,
+                      0.0 if r.hardening is None else r.hardening) for r in model.rods]
+
+
+def _slope(dts, errs):
+    return float(np.polyfit(np.log(dts), np.log(errs), 1)[0])
+
+
+ONE = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),)
+TWO = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),
+       Rod("b", 1.0, 0.8, 0.1, 20.0, gap=0.05, yield_force=2.0, hardening=0.0))
+CASES = {
+    "one-rod": (ONE, Friction()),
+    "one-rod-friction": (ONE, Friction(0.4, "after-approach")),
+    "two-rods": (TWO, Friction()),
+    "two-rods-friction": (TWO, Friction(0.3, "after-approach")),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_order_two_against_hybrid_reference(case):
+    rods, friction = CASES[case]
+    model = Model(rods=rods, friction=friction, simulation=Simulation(3.0, 1e-3))
+    dts = [2e-3, 1e-3, 5e-4]
+    errs, ev_errs = [], []
+    for dt in dts:
+        r = simulate(model, dt=dt)
+        assert r.invariants.ok, r.status
+        ref = solve(_ref_rods(model), friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
+        errs.append(float(np.max(np.abs(r.x - ref.x))))
+        mine = [(e.t, e.kind.value, e.rod) for e in r.events if e.kind.value in ("yield", "yield-end")]
+        theirs = [(t, k, model.rods[i].name) for t, k, i in ref.events if k in ("yield", "yield-end")]
+        assert [m[1:] for m in mine] == [t[1:] for t in theirs]
+        assert theirs, "the case must yield"
+        ev_errs.append(max(abs(a[0] - b[0]) for a, b in zip(mine, theirs)))
+        # plastic sets and plastic work against the reference
+        for i, rod in enumerate(model.rods):
+            assert abs(r.plastic[rod.name][-1] - ref.p[i][-1]) < 50 * dt**2
+            assert abs(r.energy.plastic[rod.name][-1] - ref.Wp[i][-1]) < 50 * dt**2
+            assert np.all(np.diff(r.plastic[rod.name]) >= 0.0)
+        assert abs(r.energy.residual[-1]) < 1e-12
+    assert _slope(dts, errs) > 1.8, errs
+    assert _slope(dts, ev_errs) > 1.7, ev_errs
+    assert errs[-1] < 1e-6
+
+
+def test_stiff_rod_closed_form_with_hardening():
+    """eps -> infinity: x'' = -(f_y + H x) while the slider flows, x = sin(wt)/w - (f_y/H)(1 - cos wt)."""
+    fy, H = 2.0, 3.0
+    w = math.sqrt(H)
+    t_stop = math.atan(H / (fy * w)) / w
+    errs = []
+    for eps in (1e3, 1e4, 1e5):
+        m = Model(rods=(Rod("r", 1.0, 2e-3, 1e-3, eps, gap=0.0, yield_force=fy, hardening=H),),
+                  simulation=Simulation(2.0, 1e-4))
+        r = simulate(m)
+        te = r.event_time("approach-end")
+        k = r.t <= te
+        exact = np.sin(w * r.t[k]) / w - (fy / H) * (1.0 - np.cos(w * r.t[k]))
+        errs.append(max(float(np.max(np.abs(r.x[k] - exact))), abs(te - t_stop)))
+    # the elastic part of the rod is O(1/eps): the error must fall by ~10 per decade of eps
+    assert errs[-1] < 2e-5
+    assert errs[0] / errs[-1] > 50
+
+
+def test_stiff_rod_closed_form_no_hardening():
+    """H = 0: constant deceleration f_y, the block stops at x = 1/(2 f_y) at t = 1/f_y."""
+    fy = 2.0
+    devs = []
+    for eps in (1e3, 1e4, 1e5):
+        m = Model(rods=(Rod("r", 1.0, 2e-3, 1e-3, eps, gap=0.0, yield_force=fy),), simulation=Simulation(2.0, 1e-4))
+        r = simulate(m)
+        devs.append(max(abs(r.event_time("approach-end") - 1 / fy), abs(r.max_crush[1] - 1 / (2 * fy))))
+        # what stays is the plastic set; the elastic part f_y/eps recovers
+        assert abs(r.permanent_crush[1] - (1 / (2 * fy) - fy / eps)) < 5.0 / eps
+    assert devs[-1] < 1e-5
+    assert devs[0] / devs[-1] > 50
+
+
+MODELS_NO_SLIDER = {
+    "classical": (Rod("long", 1.0, 75.575, 0.58, 1.0, gap=0.0), Rod("short", 1.0, 77.941, 5e-7, 1.0, engage_time=0.046)),
+    "fractional": (Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0),
+                   Rod("short", 0.95, 98.373, 1e-4, 1.0, engage_time=0.046)),
+    "kelvin-voigt": (Rod("a", 0.7, 0.2, 0.0, 30.0, gap=0.0), Rod("b", 1.0, 0.1, 0.0, 20.0, gap=0.01)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MODELS_NO_SLIDER))
+def test_infinite_yield_force_is_today_bit_for_bit(name):
+    import dataclasses
+
+    rods = MODELS_NO_SLIDER[name]
+    base = Model(rods=rods, friction=Friction(0.8, "after-approach"), simulation=Simulation(0.151, 2e-4))
+    huge = dataclasses.replace(base, rods=tuple(dataclasses.replace(r, yield_force=1e300, hardening=0.0)
+                                                for r in rods))
+    a, b = simulate(base), simulate(huge)
+    for key in ("t", "x", "v", "a", "friction"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    for r in rods:
+        assert np.array_equal(a.forces[r.name], b.forces[r.name])
+        assert not np.any(b.plastic[r.name])
+    assert a.events == b.events
+    assert a.plastic is None and a.summary().get("permanent_crush") is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_sliders_against_reference(seed):
+    """Random admissible alpha = 1 models with sliders (one or two rods, friction or none)."""
+    rng = np.random.default_rng(1100 + seed)
+    rods = []
+    for i in range(1 + seed % 2):
+        tf = 10 ** rng.uniform(-2, -0.5)
+        rods.append(Rod(f"r{i}", 1.0, tf * rng.uniform(2, 20), tf, 10 ** rng.uniform(0.5, 1.5),
+                        gap=0.0 if i == 0 else rng.uniform(0.01, 0.1), yield_force=rng.uniform(0.3, 3.0),
+                        hardening=rng.choice([0.0, rng.uniform(0.1, 5.0)])))
+    friction = Friction(rng.uniform(0.05, 0.5), "after-approach") if seed >= 2 else Friction()
+    model = Model(rods=tuple(rods), friction=friction, simulation=Simulation(4.0, 5e-4))
+    r = simulate(model)
+    assert r.invariants.ok, r.status
+    ref = solve(_ref_rods(model), friction.mu, friction.active, 4.0, t_eval=np.array(r.t))
+    assert float(np.max(np.abs(r.x - ref.x))) < 2e-5
+    kinds = [e.kind.value for e in r.events if e.kind in (EventKind.YIELD, EventKind.YIELD_END)]
+    assert kinds == [k for _, k, _ in ref.events if k in ("yield", "yield-end")]
+
+
+@pytest.mark.parametrize("scheme", ["gl", "paper"])
+def test_gl_and_paper_refuse_a_slider(scheme):
+    model = Model(rods=ONE, simulation=Simulation(1.0, 1e-3))
+    with pytest.raises(InputError, match=r"a\.yield_force.*pt2"):
+        simulate(model, scheme=scheme)
