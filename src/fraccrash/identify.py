@@ -85,6 +85,8 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "tau_x": (1e-3, 1e4),
     "eps": (1e-3, 1e3),
     "mu": (0.0, 20.0),
+    "yield_force": (1e-2, 1e3),
+    "hardening": (0.0, 1e3),
 }
 """Default bounds by field; ``tau_f`` is bounded through r in [0, RATIO_MAX], ``gap`` by [0, max x_data],
 ``engage_time`` by [0, max t_data]."""
@@ -261,7 +263,7 @@ class _Space:
                         raise InputError("--bound", f"{name}: the range must lie in [0, tau_x) = [0, {tx:g})")
                 coords.append(_Coord(name, "ratio", lo, hi, ref))
                 continue
-            if key in ("alpha", "tau_x", "eps", "mu"):
+            if key in ("alpha", "tau_x", "eps", "mu", "yield_force", "hardening"):
                 lo, hi = user.get(name, DEFAULT_BOUNDS[key])
             elif key == "gap":
                 lo, hi = user.get(name, (0.0, float(data.x.max())))
@@ -269,13 +271,13 @@ class _Space:
                 lo, hi = user.get(name, (0.0, float(data.t.max())))
             if key == "alpha" and not (0 < lo and hi <= 1):
                 raise InputError("--bound", f"{name}: alpha bounds must lie in (0, 1]")
-            if key in ("mu", "gap", "engage_time") and lo < 0:
+            if key in ("mu", "gap", "engage_time", "hardening") and lo < 0:
                 raise InputError("--bound", f"{name}: must be >= 0")
             if key == "tau_x" and f"{owner}.tau_f" not in seen:
                 lo = max(lo, model.value(f"{owner}.tau_f") / RATIO_MAX)
                 if not lo < hi:
                     raise InputError("--bound", f"{name}: must exceed tau_f = {model.value(owner + '.tau_f'):g}")
-            if key in ("tau_x", "eps"):
+            if key in ("tau_x", "eps", "yield_force"):
                 if lo <= 0:
                     raise InputError("--bound", f"{name}: must be > 0")
                 coords.append(_Coord(name, "log", math.log(lo), math.log(hi)))
@@ -504,6 +506,10 @@ def _si_value(name: str, value: float, model: Model, units: SIUnits) -> tuple[st
         return f"{name}_m", value * units.length
     if key == "engage_time":
         return f"{name}_s", value * units.time
+    if key == "yield_force":
+        return f"{name}_n", value * units.force
+    if key == "hardening":
+        return f"{name}_n_m", units.eps_to_stiffness(value)
     return name, value
 
 

@@ -13,7 +13,8 @@ from .result import SimulationResult  # noqa: E402
 
 _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: ("black", ":"),
                 EventKind.SEPARATION: ("tab:red", "--"), EventKind.RECONTACT: ("tab:purple", "--"),
-                EventKind.CAPTURE: ("tab:blue", "-."), EventKind.IMPACT_END: ("gray", "-")}
+                EventKind.CAPTURE: ("tab:blue", "-."), EventKind.IMPACT_END: ("gray", "-"),
+                EventKind.YIELD: ("tab:orange", "-."), EventKind.YIELD_END: ("tab:brown", ":")}
 
 
 def mark_events(ax, result: SimulationResult, label: bool = False) -> None:

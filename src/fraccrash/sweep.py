@@ -130,8 +130,8 @@ def parse_vary(text: str, log: bool = False) -> Axis:
 
 def _settable(model: Model) -> list[str]:
     names = list(model.parameter_names())
-    for r in model.rods:  # Model.with_values may switch a rod between gap and engage_time
-        for key in ("gap", "engage_time"):
+    for r in model.rods:  # Model.with_values may switch a rod between gap and engage_time, or add a slider
+        for key in ("gap", "engage_time", "yield_force"):
             if f"{r.name}.{key}" not in names:
                 names.append(f"{r.name}.{key}")
     return names
@@ -243,7 +243,12 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     settings_dt = sim.dt if dt is None else dt
     settings_t_end = sim.t_end if t_end is None else t_end
     Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
-    name = get_scheme(scheme if scheme is not None else sim.scheme).name
+    method = get_scheme(scheme if scheme is not None else sim.scheme)
+    name = method.name
+    slider = [r.name for r in model.rods if r.has_slider] + [n for n in names if n.endswith(".yield_force")]
+    if slider and not method.supports_slider:
+        raise InputError("--scheme", f"scheme {name!r} has no plastic slider ({slider[0].split('.')[0]} yields): "
+                         "use pt2")
     return AtlasSpec(model=model, axes=tuple(axes), scheme=name or DEFAULT_SCHEME, dt=float(settings_dt),
                      t_end=float(settings_t_end))
 
