@@ -105,7 +105,8 @@ def test_stiff_rod_closed_form_no_hardening():
 
 
 MODELS_NO_SLIDER = {
-    "classical": (Rod("long", 1.0, 75.575, 0.58, 1.0, gap=0.0), Rod("short", 1.0, 77.941, 5e-7, 1.0, engage_time=0.046)),
+    "classical": (Rod("long", 1.0, 75.575, 0.58, 1.0, gap=0.0),
+                  Rod("short", 1.0, 77.941, 5e-7, 1.0, engage_time=0.046)),
     "fractional": (Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0),
                    Rod("short", 0.95, 98.373, 1e-4, 1.0, engage_time=0.046)),
     "kelvin-voigt": (Rod("a", 0.7, 0.2, 0.0, 30.0, gap=0.0), Rod("b", 1.0, 0.1, 0.0, 20.0, gap=0.01)),

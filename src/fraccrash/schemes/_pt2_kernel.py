@@ -35,6 +35,7 @@ KIND_ZENER1 = 2
 
 GRADE_FLOOR = 1e-9
 RHO_TRAP = 1e3
+BE_MAX = 1e-3
 KV_GRADE_T = 0.01
 """Length of the algebraically graded mesh t_k = t_c + T (k/M)^r after a fractional Kelvin-Voigt contact."""
 RHO_EXP = 1e4
@@ -121,6 +122,10 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
     wl, wr = pt_weights(ka, rga, tau, 0.0)
+    if rp[i, 15] != 0.0 and (rp[i, 15] == n + 1.0 or tau <= BE_MAX * h):
+        # first step after a (re-)contact of a rod whose layer no step resolves: m constant (= its new
+        # value) over the step, an L-stable start that does not excite the trapezoid's parasitic root
+        return acc, wl + wr
     acc += wl * mR[i, n]
     return acc, wr
 
@@ -193,7 +198,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     wk = (A, B, breakpoint, f, y, m, free-end gap, p, yield function, yield breakpoint) of the step.
     rp[i, 13:15] = (f, in contact) at node n.
 
-    Plastic slider (issue 11): rp[i, 15:21] = (f_y (inf: none), H, p_n, slipping at n, p' on the last
+    Plastic slider (issue 11): rp[i, 16:22] = (f_y (inf: none), H, p_n, slipping at n, p' on the last
     step, length of the last step if the slider slipped through it, else 0). y is the
     viscoelastic part y_ve = x - g - p; with the locked trial f_tr = A (x - g - p_n) + B and
     fY = f_y + H p_n the slider slips by dp = max(0, f_tr - fY)/(A + H) (then f = fY + H dp), so each rod's
@@ -218,10 +223,10 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         ep = rp[i, 6]
         if rp[i, 0] == 2.0:
             # y_ve' = v - p' at the node (p' = 0 unless the slider slips; only the exponential branch uses it)
-            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn - rp[i, 19], rp[i, 13], rp[i, 14] != 0.0)
+            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn - rp[i, 20], rp[i, 13], rp[i, 14] != 0.0)
             bp[i] = _gref(rp, i) - B[i] / A[i]
-            if rp[i, 15] < math.inf:
-                by[i] = bp[i] + (rp[i, 15] + rp[i, 16] * rp[i, 17]) / A[i]
+            if rp[i, 16] < math.inf:
+                by[i] = bp[i] + (rp[i, 16] + rp[i, 17] * rp[i, 18]) / A[i]
             continue
         H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
         if rp[i, 0] == 0.0:
@@ -232,8 +237,8 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
             A[i] = ep * (1.0 + 2.0 * tx * c0 / tau)
             B[i] = ep * tx * (H - c0 * (2.0 * rp[i, 8] / tau + mR[i, n]))
         bp[i] = _gref(rp, i) - B[i] / A[i]
-        if rp[i, 15] < math.inf:
-            by[i] = bp[i] + (rp[i, 15] + rp[i, 16] * rp[i, 17]) / A[i]
+        if rp[i, 16] < math.inf:
+            by[i] = bp[i] + (rp[i, 16] + rp[i, 17] * rp[i, 18]) / A[i]
     if stuck:
         x1 = xn
     else:
@@ -245,7 +250,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         for i in range(R):
             if ri[i, 0] != 0:
                 m = _insert(so, m, i, bp[i], bp, by, R)
-                if rp[i, 15] < math.inf:
+                if rp[i, 16] < math.inf:
                     m = _insert(so, m, R + i, by[i], bp, by, R)
         S = 0.0
         T = 0.0
@@ -259,7 +264,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
             else:
                 e -= R
                 b = by[e]
-                d = -A[e] * A[e] / (A[e] + rp[e, 16])
+                d = -A[e] * A[e] / (A[e] + rp[e, 17])
             x1 = (r + cc * T) / (1.0 + cc * S)
             if x1 <= b:
                 done = True
@@ -277,15 +282,15 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         y = x1 - g
         tr = A[i] * y + B[i]
         wk[6, i] = y - (bp[i] - g)
-        wk[7, i] = rp[i, 17]
-        if rp[i, 15] < math.inf:
-            fY = rp[i, 15] + rp[i, 16] * rp[i, 17]
+        wk[7, i] = rp[i, 18]
+        if rp[i, 16] < math.inf:
+            fY = rp[i, 16] + rp[i, 17] * rp[i, 18]
             wk[8, i] = tr - fY
             if tr > fY:
-                dp = (tr - fY) / (A[i] + rp[i, 16])
-                tr = fY + rp[i, 16] * dp
+                dp = (tr - fY) / (A[i] + rp[i, 17])
+                tr = fY + rp[i, 17] * dp
                 y -= dp
-                wk[7, i] = rp[i, 17] + dp
+                wk[7, i] = rp[i, 18] + dp
         if tr > 0.0:
             wk[3, i] = tr
         else:
@@ -303,8 +308,24 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         return x1, 0.0, 0.0
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
+    smooth = False
     for i in range(R):
-        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 17]:
+        if _kv1_locked(ri, rp, wk, i):
+            smooth = True
+    if smooth:
+        # alpha = 1 Kelvin-Voigt rods in contact (their slider, if any, locked): f = eps (y + tau_x v1) from the
+        # smooth v1 rather than A y + B (A ~ 2 eps tau_x / tau makes that lose ~1e-11 to cancellation); a1 and
+        # v1 follow, so the acceleration carried to the next step is the one of the stored forces
+        F = 0.0
+        for i in range(R):
+            if _kv1_locked(ri, rp, wk, i):
+                F += max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
+            else:
+                F += wk[3, i]
+        a1 = -(F + q_now)
+        v1 = vn + 0.5 * tau * (an + a1)
+    for i in range(R):
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 18]:
             # a Kelvin-Voigt rod in contact: y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
             # v1 algebraically, but its parasitic root -1 would carry the rounding of the difference on
             # undamped (a +-1e-9 force ringing that spoils slow separation crossings): keep v1 itself
@@ -336,10 +357,16 @@ def _kv_grade_start(i, tc, h, t_end, alpha, kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r
 
 
 @njit
+def _kv1_locked(ri, rp, wk, i):
+    """An alpha = 1 Kelvin-Voigt rod in contact in this trial whose slider (if any) did not slip."""
+    return ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 18]
+
+
+@njit
 def _gref(rp, i):
     """The reference position of rod i's viscoelastic part: its gap, plus its plastic set with a slider."""
-    if rp[i, 15] < math.inf:
-        return rp[i, 7] + rp[i, 17]
+    if rp[i, 16] < math.inf:
+        return rp[i, 7] + rp[i, 18]
     return rp[i, 7]
 
 
@@ -378,11 +405,11 @@ def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
     if ctype == _C_YIELD_END:
         if tau < 1e-6 * h:
             return -1.0
-        h1 = rp[rod, 20]
+        h1 = rp[rod, 21]
         if h1 <= 0.0:
             return -wk[8, rod]
-        d2 = wk[7, rod] - rp[rod, 17]
-        d1 = rp[rod, 19] * h1
+        d2 = wk[7, rod] - rp[rod, 18]
+        d1 = rp[rod, 20] * h1
         return -(d2 * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau)))
     if ctype == _C_STOP0:
         return -s * v1 / tau
@@ -416,7 +443,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     soe[1] = wts
     U = soe[2]
     uni_ew2 = soe[3]
-    rp = np.zeros((R, 21))
+    rp = np.zeros((R, 22))
     ri = np.zeros((R, 5), dtype=np.int64)
     wk = np.zeros((10, R))
     so = np.zeros(2 * R, dtype=np.int64)
@@ -429,8 +456,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         rp[i, 4] = tau_x[i]
         rp[i, 5] = tau_f[i]
         rp[i, 6] = eps[i]
-        rp[i, 15] = fy[i]
-        rp[i, 16] = hard[i]
+        rp[i, 16] = fy[i]
+        rp[i, 17] = hard[i]
         has_sl[i] = fy[i] < math.inf
         wk[9, i] = math.inf
         ri[i, 4] = Ks[i]
@@ -515,6 +542,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 gr_on[i] = True
                 gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                 gr_next[i] = gr_step[i]
+                if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                    rp[i, 15] = 1.0      # the step from node 0 starts unresolved (see _history)
     F0 = 0.0
     for i in range(R):
         F0 += f[i, 0]
@@ -560,9 +589,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if has_sl[i]:
                     # the slider's events come before a separation at the same instant (it must lock first)
                     c_rod[nc] = i
-                    if rp[i, 18] == 0.0:
+                    if rp[i, 19] == 0.0:
                         c_type[nc] = _C_YIELD
-                        c_psi0[nc] = min(rp[i, 13] - (rp[i, 15] + rp[i, 16] * rp[i, 17]), 0.0)
+                        c_psi0[nc] = min(rp[i, 13] - (rp[i, 16] + rp[i, 17] * rp[i, 18]), 0.0)
                     else:
                         c_type[nc] = _C_YIELD_END
                         c_psi0[nc] = -1.0   # f = fY at a slipping node: a sign marker (located by bisection)
@@ -633,7 +662,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             i = c_rod[c]
             if c_type[c] == _C_YIELD:
                 # the rod is at its yield force at node n and loads further: it slips from here
-                rp[i, 18] = 1.0
+                rp[i, 19] = 1.0
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_YIELD, i)
                 continue
             if c_type[c] == _C_SEPARATION:
@@ -683,11 +712,11 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             fl[i, n1] = o_f[i]
             if has_sl[i] and engaged[i]:
                 if tau > 1e-9 * h:
-                    dpi = wk[7, i] - rp[i, 17]
-                    rp[i, 19] = dpi / tau
-                    rp[i, 20] = tau if (rp[i, 18] != 0.0 and dpi > 0.0) else 0.0
-                rp[i, 17] = wk[7, i]
-            pl[i, n1] = rp[i, 17]
+                    dpi = wk[7, i] - rp[i, 18]
+                    rp[i, 20] = dpi / tau
+                    rp[i, 21] = tau if (rp[i, 19] != 0.0 and dpi > 0.0) else 0.0
+                rp[i, 18] = wk[7, i]
+            pl[i, n1] = rp[i, 18]
             if engaged[i]:
                 mL[i, n1] = o_m[i]
                 mR[i, n1] = o_m[i]
@@ -729,6 +758,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
+                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
         stop_hit = False
         for c in range(nc):
             if not c_hit[c]:
@@ -753,13 +784,15 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     gr_on[i] = True
                     gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
                     gr_next[i] = t[n1] + gr_step[i]
+                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
+                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
             elif c_type[c] == _C_YIELD:
-                rp[i, 18] = 1.0
+                rp[i, 19] = 1.0
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
             elif c_type[c] == _C_YIELD_END:
-                rp[i, 18] = 0.0
                 rp[i, 19] = 0.0
                 rp[i, 20] = 0.0
+                rp[i, 21] = 0.0
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD_END, i)
             elif c_type[c] == _C_STOP or c_type[c] == _C_STOP0:
                 stop_hit = True
@@ -857,6 +890,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 gr_step[i] *= grade_ratio
                 if gr_step[i] >= h:
                     gr_on[i] = False
+                    rp[i, 15] = 0.0
                 else:
                     gr_next[i] = t[n1] + gr_step[i]
         n = n1
