@@ -21,6 +21,11 @@ and fractional Zener rods, one rod and two rods, staged (the paper's protocol: e
 global, and scores every model on the same 14 points: SSE, NRMSE, AIC, AICc, BIC, number of parameters.
 Two more rows refit the fractional two-rod model with a friction tyre-road contact can give, mu <= 1.
 
+Rods that yield (issue 11): the classical staged protocol's second stage is refitted with a perfectly plastic
+slider on each rod (``long.yield_force`` and ``short.yield_force`` free, H = 0) with mu free, mu <= 1 and
+mu = 0, beside the same stage without sliders at mu <= 1 and mu = 0, so that the table says whether plausible
+friction with permanent crush fits as well as the implausible mu did.
+
 Independent fits run in worker processes when ``workers > 1``; every fit is seeded and receives the same
 inputs in either case, so the answer does not depend on the number of workers.
 """
@@ -158,6 +163,10 @@ class _Fit:
     """Add the profile likelihood of every free parameter."""
     bounds: tuple[tuple[str, tuple[float, float]], ...] = ()
     """Bounds other than the defaults, as (name, (lo, hi)) pairs."""
+    set_values: tuple[tuple[str, float], ...] = ()
+    """Values set on the starting model (after ``base``), e.g. a slider added to the stage-1 rod."""
+    narrow: bool = False
+    """Half the starts (the stage-2 variants of issue 11, which keep the reproduction within its time)."""
 
     @property
     def after(self) -> tuple[str, ...]:
@@ -189,6 +198,11 @@ def _plan() -> list[_Fit]:
         _Fit("phase1-fractional/stage2", frac, "table2", _SHORT_F, base="phase1-fractional"),
         _Fit("phase1-classical", clas, "table1", _LONG_C),
         _Fit("phase1-classical/stage2", clas, "table2", _SHORT_C, base="phase1-classical"),
+    ] + [
+        _Fit(f"phase1-classical/stage2{tag}", clas, "table2", free, base="phase1-classical", bounds=bounds,
+             set_values=values, narrow=True)
+        for tag, free, bounds, values in _SLIDER_VARIANTS
+    ] + [
         _Fit("staged/kv-two-rod", kv_two, "table1", ("long.tau_x",)),
         _Fit("staged/kv-two-rod/stage2", kv_two, "table2", ("short.tau_x", "friction.mu"), base="staged/kv-two-rod"),
         _Fit("one-rod-fractional", one, "all", ("rod.alpha", "rod.tau_x", "rod.tau_f")),
@@ -200,11 +214,27 @@ def _plan() -> list[_Fit]:
     ]
 
 
+_SLIDERS = (("long.yield_force", 5.0), ("short.yield_force", 50.0))
+"""Starting yield forces of the slider rows (below the published model's peak forces 6.3 and 67.7)."""
+_SLIDER_VARIANTS = (
+    ("/mu<=1", _SHORT_C, _MU1, ()),
+    ("/mu=0", _SHORT_C[:2], (), (("friction.mu", 0.0),)),
+    ("/sliders", _SHORT_C + tuple(k for k, _ in _SLIDERS), (), _SLIDERS),
+    ("/sliders/mu<=1", _SHORT_C + tuple(k for k, _ in _SLIDERS), _MU1, _SLIDERS + (("friction.mu", 1.0),)),
+    ("/sliders/mu=0", _SHORT_C[:2] + tuple(k for k, _ in _SLIDERS), (), _SLIDERS + (("friction.mu", 0.0),)),
+)
+"""(label suffix, free parameters, bounds, values set) of the classical stage-2 variants of issue 11."""
+
+
 def _run_fit(node: _Fit, base: Model | None, extra: list[dict], scheme: str, dt: float, seed: int,
              starts: int) -> FitResult:
     """One fit of the plan (runs in a worker process when workers > 1)."""
-    return fit(base or node.model, paper_data(node.data), node.free, scheme=scheme, dt=dt, seed=seed,
-               starts=2 * starts if node.wide else starts, extra_starts=extra, profile=node.profile,
+    start = base or node.model
+    if node.set_values:
+        start = start.with_values(dict(node.set_values))
+    return fit(start, paper_data(node.data), node.free, scheme=scheme, dt=dt, seed=seed,
+               starts=2 * starts if node.wide else (max(1, starts // 2) if node.narrow else starts),
+               extra_starts=extra, profile=node.profile,
                explore_dt=max(EXPLORE_DT, dt) if node.wide else None, bounds=dict(node.bounds))
 
 
@@ -376,9 +406,11 @@ def _comparison(fits: Mapping[str, FitResult], data: Dataset, scheme: str, dt: f
     def row(model_label: str, rods: int, protocol: str, k: int, model: Model, mu: float | None = None):
         ev = evaluate(model, data, scheme=scheme, dt=dt)
         aic, aicc, bic = information_criteria(ev.sse, len(data), k)
+        sliders = any(r.has_slider for r in model.rods)
         rows.append({"model": model_label, "rods": rods, "fit": protocol, "k": k, "sse": ev.sse,
                      "nrmse": ev.nrmse, "aic": aic, "aicc": None if math.isnan(aicc) else aicc, "bic": bic,
-                     "mu": mu})
+                     "mu": mu, "sliders": sliders,
+                     "permanent_crush": ev.result.permanent_crush[1] if sliders else None})
 
     rows_spec = [
         ("Kelvin-Voigt", 1, "global", "global/kv-one-rod"),
@@ -403,7 +435,36 @@ def _comparison(fits: Mapping[str, FitResult], data: Dataset, scheme: str, dt: f
     row("fractional Zener", 2, "staged refit, mu <= 1", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     r = fits["global/fractional-two-rod/mu<=1"]
     row("fractional Zener", 2, "global, mu <= 1", len(r.free), r.model, r.model.friction.mu)
+    s1 = fits["phase1-classical"]
+    for tag, _free, _b, _v in _SLIDER_VARIANTS:
+        s2 = fits["phase1-classical/stage2" + tag]
+        label = "standard Zener + sliders" if "sliders" in tag else "standard Zener"
+        cond = {"sliders": "mu free", "mu<=1": "mu <= 1", "mu=0": "mu = 0"}[tag.split("/")[-1]]
+        row(label, 2, f"staged refit, {cond}", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     return rows
+
+
+def slider_conclusion(comparison: tuple[dict, ...] | list[dict]) -> str:
+    """What the sliders bought on the paper's data, in one paragraph computed from the comparison rows."""
+    staged = {(r["fit"], r["sliders"]): r for r in comparison if r["model"].startswith("standard Zener")
+              and r["rods"] == 2 and r["fit"].startswith("staged refit")}
+    base = staged[("staged refit", False)]
+    parts = [f"Classical staged protocol on all 14 points: without sliders SSE {_g(base['sse'])} at mu = "
+             f"{_g(base['mu'], 3)}, {_g(staged[('staged refit, mu <= 1', False)]['sse'])} at mu <= 1 and "
+             f"{_g(staged[('staged refit, mu = 0', False)]['sse'])} at mu = 0."]
+    for cond in ("mu free", "mu <= 1", "mu = 0"):
+        r = staged[(f"staged refit, {cond}", True)]
+        parts.append(f"With sliders ({cond}): SSE {_g(r['sse'])} (x{_g(r['sse'] / base['sse'], 3)} the "
+                     f"mu-free fit without sliders), mu = {_g(r['mu'], 3)}, AICc {_g(r['aicc'], 4)} against "
+                     f"{_g(base['aicc'], 4)}, permanent crush {_g(r['permanent_crush'], 4)}.")
+    plaus = min((v for v in staged.values() if v["sliders"] and v["mu"] is not None and v["mu"] <= 1 + 1e-12),
+                key=lambda v: v["sse"])
+    verdict = ("so a plausible friction with sliders fits as well as the implausible mu did"
+               if plaus["sse"] <= base["sse"] * 1.05 else
+               "so the sliders do not let a plausible friction fit as well as the implausible mu did")
+    parts.append(f"Best plausible-friction fit with sliders: SSE {_g(plaus['sse'])} against {_g(base['sse'])}, "
+                 f"{verdict}.")
+    return " ".join(parts)
 
 
 
@@ -491,12 +552,13 @@ def report_markdown(rep: Reproduction) -> str:
           "k counts every parameter fitted to data (both stages of a staged fit); AIC = n ln(SSE/n) + 2k, "
           "AICc = AIC + 2k(k+1)/(n-k-1), BIC = n ln(SSE/n) + k ln n, n = 14. Staged and published rows were "
           "not fitted to these 14 points as a whole, so their criteria are nominal.", "",
-          "| rod law | rods | fit | k | SSE | NRMSE | AIC | AICc | BIC | mu |",
-          "|---|---|---|---|---|---|---|---|---|---|"]
+          "| rod law | rods | fit | k | SSE | NRMSE | AIC | AICc | BIC | mu | permanent crush |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in rep.comparison:
         L.append(f"| {row['model']} | {row['rods']} | {row['fit']} | {row['k']} | {_g(row['sse'])} | "
                  f"{100 * row['nrmse']:.2f}% | {_g(row['aic'], 5)} | {_g(row['aicc'], 5)} | {_g(row['bic'], 5)} | "
-                 f"{_g(row['mu'], 3)} |")
+                 f"{_g(row['mu'], 3)} | {_g(row.get('permanent_crush'), 4)} |")
+    L += ["", "### Rods that yield (issue 11)", "", slider_conclusion(rep.comparison)]
     L += ["", f"Computed in {rep.elapsed_s:.1f} s.", ""]
     return "\n".join(L)
 
