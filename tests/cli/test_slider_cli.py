@@ -135,3 +135,29 @@ def test_fit_recovers_a_yield_force():
     start = truth.with_values({"a.yield_force": 2.5})
     res = fit(start, data, ["a.yield_force"], seed=1)
     assert res.params["a.yield_force"] == pytest.approx(1.5, rel=1e-6)
+
+
+def test_compare_models_with_sliders_on_nhtsa_7504(tmp_path, capsys):
+    """`fraccrash compare-models --sliders`: the ten rows of issue 11 with the predicted permanent crush."""
+    import math
+
+    from fraccrash.data import example_path
+    from fraccrash.pulse.comparison import CANDIDATES, SLIDER_CANDIDATES
+
+    out = tmp_path / "cmp"
+    flags = ["--time-column", "t_s", "--time-unit", "s", "--value-column", "accel_mps2", "--unit", "m/s^2",
+             "--v0", str(56.2 / 3.6), "--mass", "1330"]
+    assert main(["compare-models", "--data", str(example_path()), "--out", str(out), "--starts", "1",
+                 "--sliders", *flags]) == 0, capsys.readouterr().err
+    doc = json.loads((out / "comparison.json").read_text())
+    rows = {r["model"]: r for r in doc["models"]}
+    assert list(rows) == [c[0] for c in CANDIDATES] + [c[0] for c in SLIDER_CANDIDATES]
+    for name, _rods, _law, sliders, mu in SLIDER_CANDIDATES:
+        r = rows[name]
+        assert (r["permanent_crush_m"] is not None) == sliders
+        if sliders:
+            assert 0.0 <= r["permanent_crush_m"] < 2.0
+        assert r["mu"] <= 1.0 if mu == "mu <= 1" else (r["mu"] == 0.0 if mu == "mu = 0" else True)
+        assert math.isfinite(r["bic"])
+    header = (out / "comparison.csv").read_text().splitlines()[0]
+    assert header.endswith("bic,permanent_crush_m")

@@ -34,10 +34,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--starts", type=int, default=8, help="multi-start points per fit (default 8)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start points (default 0)")
     p.add_argument("--spacing-ms", type=float, default=1.0, help="spacing of the fitted points, ms (default 1)")
+    p.add_argument("--sliders", action="store_true",
+                   help="also fit standard Zener rods with plastic sliders (issue 11) at mu free / <= 1 / = 0, and "
+                        "the rods without sliders at mu <= 1 / = 0: ten more fits")
     p.set_defaults(func=run)
 
 
 def _slug(name: str) -> str:
+    name = name.replace(" <= ", " le ").replace(" = ", " eq ").replace(" + ", " with ")
     return name.replace(",", "").replace(" ", "-").lower()
 
 
@@ -84,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr, flush=True)
 
     comp = compare_models(processed, metrics, units, spacing_s=spacing * 1e-3, starts=args.starts, seed=args.seed,
-                          on_fit=on_fit)
+                          on_fit=on_fit, sliders=args.sliders)
     table = comp.table()
     doc = {"data": pulse.describe(), "cfc": processed.cfc, "v0_m_s": processed.v0, "mass_kg": m,
            "window_s": list(comp.window_s), "spacing_s": comp.spacing_s, "n": len(comp.data),
@@ -98,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
             "k": np.array([r["k"] for r in table]), "n": np.array([r["n"] for r in table]),
             "rmse_m_s": np.array([r["rmse_m_s"] for r in table]), "aicc": np.array([r["aicc"] for r in table]),
             "delta_aicc": np.array([r["delta_aicc"] for r in table]), "mu": np.array([r["mu"] for r in table])}
+    if args.sliders:
+        cols["bic"] = np.array([r["bic"] for r in table])
+        cols["permanent_crush_m"] = np.array([np.nan if r["permanent_crush_m"] is None else r["permanent_crush_m"]
+                                              for r in table])
     files = {"comparison.json": json_bytes(doc), "comparison.csv": csv_bytes(cols),
              "fits.png": figure_bytes(comparison_figure(comp)),
              "force_crush.png": figure_bytes(force_crush_comparison_figure(comp, processed, metrics, m))}

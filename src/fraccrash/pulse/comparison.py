@@ -56,6 +56,15 @@ CANDIDATES = (
 )
 """(name, number of rods, law) of the compared models, in the order they are fitted."""
 
+SLIDER_CANDIDATES = tuple(
+    (f"{('one rod', 'two rods')[n - 1]}, standard Zener{' + slider' + ('s' if n == 2 else '') if sl else ''}, {mu}",
+     n, "standard-zener", sl, mu)
+    for n in (1, 2) for sl, mus in ((False, ("mu <= 1", "mu = 0")), (True, ("mu free", "mu <= 1", "mu = 0")))
+    for mu in mus)
+"""Issue 11 (``sliders=True``): standard Zener rods with a plastic slider each (yield force and hardening
+free) at mu free, mu <= 1 and mu = 0, and the same rods without sliders at mu <= 1 and mu = 0:
+(name, rods, law, sliders, friction rule)."""
+
 EPS_BOUNDS = (1e-2, 1e6)
 """Bounds of every rod's dimensionless stiffness in the comparison."""
 SPACING_S = 1e-3
@@ -83,6 +92,9 @@ class CandidateFit:
     """RMSE of the velocity residuals, m/s."""
     seconds: float
     """Wall time of the fit, s."""
+    permanent_crush_m: float | None = None
+    """With sliders: the front rod's plastic set at the end of the simulated impact, m (the crush a tape
+    measure finds after the test; the fit never saw it)."""
 
     @property
     def k(self) -> int:
@@ -111,7 +123,8 @@ class Comparison:
         return min(self.fits, key=lambda f: f.result.aicc)
 
     def table(self) -> list[dict]:
-        """One row per candidate: n, k, RMSE (m/s), SSE, AICc, delta AICc to the best, mu, alphas."""
+        """One row per candidate: n, k, RMSE (m/s), SSE, AICc, delta AICc to the best, mu, alphas, BIC and
+        (with sliders) the predicted permanent crush."""
         best = self.best.result.aicc
         rows = []
         for f in self.fits:
@@ -120,7 +133,8 @@ class Comparison:
             rows.append({"model": f.name, "rods": f.rods, "law": f.law, "n": r.n, "k": f.k,
                          "rmse_m_s": f.rmse_si, "sse_m2_s2": r.sse * self.units.v0 ** 2, "aicc": r.aicc,
                          "delta_aicc": r.aicc - best, "mu": r.model.friction.mu,
-                         "alpha": alphas, "seconds": f.seconds, "warnings": list(r.warnings)})
+                         "alpha": alphas, "seconds": f.seconds, "warnings": list(r.warnings), "bic": r.bic,
+                         "permanent_crush_m": f.permanent_crush_m})
         return rows
 
 
@@ -145,6 +159,26 @@ def _start(rods: int, law: str, eps0: float, t_engage: float, t_end: float, dt: 
     return model, free + ["friction.mu"]
 
 
+def _slider_start(model: Model, free: list[str], rods: int, sliders: bool, mu: str, f_mean: float,
+                  eps0: float) -> tuple[Model, list[str], dict]:
+    """Issue 11: a candidate with sliders (f_y from the mean force that stops the car within C_max) and its
+    friction rule; returns the model, the free parameters and extra bounds."""
+    bounds: dict = {}
+    if sliders:
+        values = {}
+        for j in range(1, rods + 1):
+            values |= {f"r{j}.yield_force": f_mean / rods, f"r{j}.hardening": 0.1 * eps0 / rods}
+            free = free + [f"r{j}.yield_force", f"r{j}.hardening"]
+            bounds[f"r{j}.hardening"] = (0.0, 10.0 * eps0)
+        model = model.with_values(values)
+    if mu == "mu = 0":
+        model = model.with_values({"friction.mu": 0.0})
+        free = [p for p in free if p != "friction.mu"]
+    elif mu == "mu <= 1":
+        bounds["friction.mu"] = (0.0, 1.0)
+    return model, free, bounds
+
+
 def comparison_data(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, spacing_s: float = SPACING_S) -> Dataset:
     """The velocity points every candidate is fitted to (see the module docstring)."""
     if not (math.isfinite(spacing_s) and spacing_s > 0):
@@ -161,9 +195,11 @@ def comparison_data(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, spacing_
 
 
 def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacing_s: float = SPACING_S,
-                   dt_s: float = DT_S, starts: int = 8, seed: int = 0, on_fit: OnFit | None = None) -> Comparison:
+                   dt_s: float = DT_S, starts: int = 8, seed: int = 0, on_fit: OnFit | None = None,
+                   sliders: bool = False) -> Comparison:
     """Fit the six :data:`CANDIDATES` to the velocity of ``p`` (with its metrics ``m``); see the module
-    docstring. ``on_fit`` reports each finished fit (the library prints nothing)."""
+    docstring. ``on_fit`` reports each finished fit (the library prints nothing). ``sliders`` adds the
+    :data:`SLIDER_CANDIDATES` of issue 11 (rods that yield; ten more fits)."""
     from ..identify import fit
 
     if not (math.isfinite(dt_s) and dt_s > 0):
@@ -176,17 +212,27 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
     dt = dt_s / units.time
     eps0 = (units.length / m.max_crush_m) ** 2
     t_engage = 0.5 * m.time_of_max_crush_s / units.time
+    f_mean = 0.5 * units.length / m.max_crush_m   # v0^2 / (2 C_max), in units of m g
+    plan = [(name, rods, law, False, "mu free") for name, rods, law in CANDIDATES]
+    plan += list(SLIDER_CANDIDATES) if sliders else []
     fits = []
-    for i, (name, rods, law) in enumerate(CANDIDATES, start=1):
+    for i, (name, rods, law, slide, mu) in enumerate(plan, start=1):
         model, free = _start(rods, law, eps0, t_engage, t_last, dt)
-        bounds = {f"r{j}.eps": EPS_BOUNDS for j in range(1, rods + 1)}
+        model, free, extra = _slider_start(model, free, rods, slide, mu, f_mean, eps0)
+        bounds = {f"r{j}.eps": EPS_BOUNDS for j in range(1, rods + 1)} | extra
         t0 = time.perf_counter()
         r = fit(model, data, free, dt=dt, bounds=bounds, starts=starts, seed=seed)
         sec = time.perf_counter() - t0
+        perm = None
+        if slide:
+            from ..simulate import simulate
+
+            # the whole impact: the set stays once the block has left the wall or stopped
+            perm = simulate(r.model, dt=dt, t_end=10.0 * t_last).permanent_crush[1] * units.length
         fits.append(CandidateFit(name=name, rods=rods, law=law, result=r,
-                                 rmse_si=math.sqrt(r.sse / r.n) * units.v0, seconds=sec))
+                                 rmse_si=math.sqrt(r.sse / r.n) * units.v0, seconds=sec, permanent_crush_m=perm))
         if on_fit is not None:
-            on_fit(i, len(CANDIDATES), name, r, sec)
+            on_fit(i, len(plan), name, r, sec)
     return Comparison(fits=tuple(fits), data=data, units=units,
                       window_s=(float(data.t[0]) * units.time, t_last * units.time), spacing_s=spacing_s)
 
