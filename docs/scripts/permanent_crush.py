@@ -41,7 +41,7 @@ def _force_crush_panel(ax, r, rod: str, title: str) -> None:
     ax.set_ylabel("rod force f (dimensionless)")
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="center")
+    ax.legend(fontsize=7, loc="lower center")
 
 
 def figure_law() -> None:
