@@ -156,3 +156,28 @@ def test_gl_and_paper_refuse_a_slider(scheme):
     model = Model(rods=ONE, simulation=Simulation(1.0, 1e-3))
     with pytest.raises(InputError, match=r"a\.yield_force.*pt2"):
         simulate(model, scheme=scheme)
+
+
+FRACTIONAL = {
+    "fractional-zener": (Rod("a", 0.6, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),
+                         Rod("b", 0.8, 0.8, 0.1, 20.0, gap=0.05, yield_force=2.0)),
+    "fractional-kelvin-voigt": (Rod("a", 0.7, 0.2, 0.0, 10.0, gap=0.0, yield_force=1.0, hardening=1.0),),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FRACTIONAL))
+def test_fractional_rods_with_sliders_self_convergence(name):
+    """alpha < 1 (no closed form): successive differences of x fall at order ~2 (measured 1.76-1.89 for the
+    Zener pair, 1.72-1.94 for the Kelvin-Voigt rod), the invariants hold and the energy account closes."""
+    model = Model(rods=FRACTIONAL[name], friction=Friction(0.2, "after-approach"), simulation=Simulation(3.0, 1e-3))
+    dts = [2e-3, 1e-3, 5e-4, 2.5e-4]
+    runs = [simulate(model, dt=dt) for dt in dts]
+    for r in runs:
+        assert r.invariants.ok, r.status
+        assert abs(r.energy.residual[-1]) < 1e-12
+        assert all(np.all(np.diff(p) >= 0.0) and p[-1] > 0 for p in r.plastic.values())
+        assert [e.kind for e in r.events] == [e.kind for e in runs[-1].events]
+    tt = np.linspace(0.0, min(r.t[-1] for r in runs), 400)
+    xs = [np.interp(tt, r.t, r.x) for r in runs]
+    diffs = [float(np.max(np.abs(a - b))) for a, b in zip(xs, xs[1:])]
+    assert _slope(dts[1:], diffs) > 1.6, diffs
