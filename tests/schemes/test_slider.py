@@ -162,6 +162,8 @@ FRACTIONAL = {
     "fractional-zener": (Rod("a", 0.6, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),
                          Rod("b", 0.8, 0.8, 0.1, 20.0, gap=0.05, yield_force=2.0)),
     "fractional-kelvin-voigt": (Rod("a", 0.7, 0.2, 0.0, 10.0, gap=0.0, yield_force=1.0, hardening=1.0),),
+    # alpha = 1 Kelvin-Voigt: the contact force jump eps tau_x v = 1 exceeds f_y = 0.5, so it yields at contact
+    "kelvin-voigt-yields-at-contact": (Rod("a", 1.0, 0.1, 0.0, 10.0, gap=0.0, yield_force=0.5, hardening=1.0),),
 }
 
 
@@ -181,3 +183,7 @@ def test_fractional_rods_with_sliders_self_convergence(name):
     xs = [np.interp(tt, r.t, r.x) for r in runs]
     diffs = [float(np.max(np.abs(a - b))) for a, b in zip(xs, xs[1:])]
     assert _slope(dts[1:], diffs) > 1.6, diffs
+    if name == "kelvin-voigt-yields-at-contact":
+        r = runs[-1]
+        assert r.forces["a"][0] == 0.5 and [e.kind.value for e in r.events[:2]] == ["contact", "yield"]
+        assert np.all(r.forces["a"] <= 0.5 + 1.0 * r.plastic["a"] + 1e-12)

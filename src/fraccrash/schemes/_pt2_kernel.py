@@ -357,6 +357,18 @@ def _kv_grade_start(i, tc, h, t_end, alpha, kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r
 
 
 @njit
+def _kv_cap(i, f, y, yd, eps, tau_x, rp):
+    """An alpha = 1 Kelvin-Voigt rod's force jump at a contact or re-contact, f = eps (y + tau_x y'), against
+    its slider: above f_y + H p the slider slips from that node on, so the force is capped there and
+    y_ve' = (f/eps - y)/tau_x. Returns (f, y_ve', slips)."""
+    if rp[i, 16] < math.inf:
+        fY = rp[i, 16] + rp[i, 17] * rp[i, 18]
+        if f > fY:
+            return fY, (fY / eps - y) / tau_x, True
+    return f, yd, False
+
+
+@njit
 def _kv1_locked(ri, rp, wk, i):
     """An alpha = 1 Kelvin-Voigt rod in contact in this trial whose slider (if any) did not slip."""
     return ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 18]
@@ -536,6 +548,11 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if nomem[i] and kind[i] == KIND_KV:
                     f[i, 0] = eps[i] * tau_x[i] * v[0]
             nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_CONTACT, i)
+            if has_sl[i] and nomem[i] and kind[i] == KIND_KV:
+                f[i, 0], mR[i, 0], slips = _kv_cap(i, f[i, 0], 0.0, mR[i, 0], eps[i], tau_x[i], rp)
+                if slips:
+                    rp[i, 19] = 1.0
+                    nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_YIELD, i)
             if kv_frac[i]:
                 _kv_grade_start(i, 0.0, h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
             if trel[i] >= 0.0 and grade_theta * trel[i] < h:
@@ -683,10 +700,16 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 ycur[i] = 0.0
                 mL[i, n] = 0.0
                 mR[i, n] = v[n] if kind[i] == KIND_KV else 0.0
+                slips = False
                 if nomem[i] and kind[i] == KIND_KV:
                     f[i, n] = eps[i] * tau_x[i] * v[n]
+                    if has_sl[i]:
+                        f[i, n], mR[i, n], slips = _kv_cap(i, f[i, n], 0.0, mR[i, n], eps[i], tau_x[i], rp)
                     a[n] -= f[i, n]
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_CONTACT, i)
+                if slips:
+                    rp[i, 19] = 1.0
+                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_YIELD, i)
                 if kv_frac[i]:
                     _kv_grade_start(i, t[n], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
             gapn[i] = 0.0
@@ -746,12 +769,18 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 mL[i, n1] = 0.0
                 mR[i, n1] = v[n1] if kind[i] == KIND_KV else 0.0
                 f[i, n1] = 0.0
+                slips = False
                 if nomem[i] and kind[i] == KIND_KV:
                     f[i, n1] = eps[i] * tau_x[i] * v[n1]
+                    if has_sl[i]:
+                        f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], 0.0, mR[i, n1], eps[i], tau_x[i], rp)
                     changed = True
                 for l in range(Kmax):
                     U[i, l] = 0.0
                 nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CONTACT, i)
+                if slips:
+                    rp[i, 19] = 1.0
+                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
                 if kv_frac[i]:
                     _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
@@ -778,6 +807,12 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     if nomem[i]:
                         f[i, n1] = eps[i] * (ycur[i] + tau_x[i] * v[n1])  # the Kelvin-Voigt jump
                         changed = True
+                        if has_sl[i]:
+                            f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], ycur[i], mR[i, n1], eps[i],
+                                                                 tau_x[i], rp)
+                            if slips:
+                                rp[i, 19] = 1.0
+                                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
                     elif kv_frac[i]:
                         _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
                 if trel[i] >= 0.0 and grade_theta * trel[i] < h:
