@@ -39,6 +39,14 @@ when every rod has left the wall after the approach), discretised at second orde
   instant, so every event time is a grid node (engage_time is a node by construction) and friction
   never acts along the motion. At a velocity zero the static condition |F| <= mu decides capture (the
   run stops) or slip in the direction of -F.
+* **Plastic sliders** (issue 11; ``Rod.yield_force``, ``Rod.hardening``): a rod's compression is
+  y = y_ve + p, the Zener law acting on y_ve. Within a step the locked trial f_tr = A (x - g - p_n) + B
+  gives the slip dp = max(0, f_tr - f_y - H p_n)/(A + H), so each rod's force stays a monotone piecewise-
+  linear function of x_{n+1} (one more breakpoint, at its yield force) and the step is solved exactly as
+  above. Yield onset (f_tr reaching f_y + H p) and yield end (p' = 0, from the quadratic through p_{n-1},
+  p_n, p_{n+1}; bisection) are events located like the others, so both are grid nodes; order 2 (tested
+  against an independent alpha = 1 hybrid reference). A stiff rod that yields inside its contact layer
+  carries the graded steps' error (set by ``grade_theta``, not dt) into its plastic set.
 * **Stiff rods.** A rod whose relaxation time t_r = tau_f^(1/alpha) is below the step (the paper's
   short rod, tau_f = 1e-4 at beta = 0.95; 5e-7 in the classical model) has a boundary layer after each
   contact, re-contact and friction switch; the steps there grow geometrically from
