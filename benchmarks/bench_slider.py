@@ -8,6 +8,10 @@ both rods yield). Scheme pt2, t in [0, 0.151]. For each dt: median wall time of 
 warm-up (numba compilation excluded), the ratio with / without measured side by side in the same process, and
 the error each run achieved (max |x - x_ref| on the run's grid, x_ref the same model at dt = 2.5e-6, linear
 interpolation of the reference, which is O(1e-12) there).
+
+The short rod is stiff (t_r = tau_f^(1/alpha) ~ 6e-5) and yields inside its contact layer, where pt2's graded
+steps start at 0.1 t_r whatever dt: the error with sliders levels off near 5e-8 - 9e-8 (the grading's error,
+locked into the plastic set; see docs/permanent-crush.md), while without sliders it falls at order 2.
 """
 
 from __future__ import annotations

@@ -115,7 +115,9 @@ class Invariants:
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
-    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu).
+    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu);
+    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (issue 11: the
+      plastic set never decreases; 0 without sliders).
     """
 
     checks: tuple[Check, ...]
@@ -139,7 +141,7 @@ class Invariants:
 
 def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarray], friction: np.ndarray,
                      events: tuple[Event, ...], energy: EnergyAccount, mu: float | None,
-                     energy_tolerance: float) -> Invariants:
+                     energy_tolerance: float, plastic: Mapping[str, np.ndarray] | None = None) -> Invariants:
     """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
     ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
     fmax = max([float(f.max()) for f in forces.values()] + [1e-300])
@@ -168,6 +170,10 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
     if mu is not None and any(e.kind is EventKind.CAPTURE for e in events):
         F = sum(float(f[-1]) for f in forces.values())
         cap = max(0.0, (abs(F) - mu) / max(mu, 1.0))
+    pdec = 0.0
+    for p in (plastic or {}).values():
+        if p.size > 1 and float(np.max(p)) > 0.0:
+            pdec = max(pdec, float(-np.min(np.diff(p))) / float(np.max(p)))
     return Invariants(checks=(
         Check("negative_force", max(0.0, -fmin) / fmax, FORCE_TOL, "rod forces are >= 0"),
         Check("force_while_separated", sep / fmax, FORCE_TOL, "a rod out of contact carries no force"),
@@ -176,6 +182,7 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
         Check("energy_created", created, energy_tolerance,
               "no energy is created beyond the scheme's error (residual / KE(0))"),
         Check("capture_outside_friction_cone", cap, CAPTURE_TOL, "a capture needs |sum f| <= mu"),
+        Check("plastic_set_decreasing", max(pdec, 0.0), FORCE_TOL, "a slider's plastic set never decreases"),
     ))
 
 
@@ -242,7 +249,7 @@ class SimulationResult:
             kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
             friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp)))
         inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
-                               self.energy_tolerance)
+                               self.energy_tolerance, self.plastic)
         object.__setattr__(self, "invariants", inv)
         if not inv.ok and "invariant violated" not in self.status:
             object.__setattr__(self, "status", f"{self.status}; invariant violated: " + "; ".join(inv.violations))

@@ -187,3 +187,18 @@ def test_fractional_rods_with_sliders_self_convergence(name):
         r = runs[-1]
         assert r.forces["a"][0] == 0.5 and [e.kind.value for e in r.events[:2]] == ["contact", "yield"]
         assert np.all(r.forces["a"] <= 0.5 + 1.0 * r.plastic["a"] + 1e-12)
+
+
+def test_a_decreasing_plastic_set_is_reported():
+    """The invariant check sees a plastic set that decreases (here made so by hand after a correct run)."""
+    from fraccrash.result import SimulationResult
+
+    r = simulate(Model(rods=ONE, simulation=Simulation(3.0, 1e-3)))
+    assert r.invariants.ok
+    p = np.array(r.plastic["a"])
+    p[-5:] *= 0.5
+    bad = SimulationResult(scheme=r.scheme, dt=r.dt, t=r.t, x=r.x, v=r.v, a=r.a, forces=dict(r.forces),
+                           friction=r.friction, phase=r.phase, events=r.events, script=r.script, status=r.status,
+                           plastic={"a": p})
+    assert not bad.invariants.ok
+    assert "plastic_set_decreasing" in " ".join(bad.invariants.violations)
