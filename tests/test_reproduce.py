@@ -129,7 +129,7 @@ def test_cli_writes_everything_and_shows_progress(rep, tmp_path, monkeypatch, ca
     out = tmp_path / "out"
     assert main(["reproduce", "--out", str(out)]) == 0
     assert "reproduce" in capsys.readouterr().err
-    names = {"summary.json", "report.md", "fig3.png", "fig4.png", "fig5.png", "fig6.png"}
+    names = {"summary.json", "report.md", "fig3.png", "fig4.png", "fig5.png", "fig6.png", "permanent-crush.png"}
     assert names <= {p.name for p in out.iterdir()}
     for n in names:
         if n.endswith(".png"):

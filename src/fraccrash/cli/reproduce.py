@@ -3,7 +3,8 @@
 Evaluates the paper's five fits (Figs. 3-6) with its reported parameters, refits each (never ending above
 the paper's SSE), fits all ten parameters at once, and compares Kelvin-Voigt, standard and fractional
 Zener rods, one rod and two. Writes ``summary.json``, ``report.md`` (each paper-reported value beside
-ours) and ``fig3.png`` ... ``fig6.png`` in the paper's layout with the experimental points.
+ours) and ``fig3.png`` ... ``fig6.png`` in the paper's layout with the experimental points, and
+``permanent-crush.png`` (the staged fits with plastic sliders and their force-crush, issue 11).
 NRMSE = RMSE / (max(x_data) - min(x_data)).
 """
 
@@ -178,7 +179,36 @@ def fig6(rep: Reproduction):
     return fig
 
 
-FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig6}
+def fig_permanent_crush(rep: Reproduction):
+    """Issue 11: the classical staged fits with sliders (mu free, <= 1, = 0) against the data, and the
+    force-crush of the frictionless one: loading, yield, unloading, permanent set."""
+    plt = _plt()
+    fig, (ax, axf) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    tags = (("", "no sliders, mu free"), ("/sliders/mu<=1", "sliders, mu <= 1"), ("/sliders/mu=0", "sliders, mu = 0"))
+    for tag, label in tags:
+        m = rep.fits["phase1-classical/stage2" + tag].model
+        ax.plot(*_curve(m, T_END, rep.scheme, rep.dt), label=f"{label} (mu = {m.friction.mu:.3g})")
+    _experiment(ax, paper_data("all"))
+    ax.set_title("Staged classical fits with and without sliders", fontsize=10)
+    _finish(ax)
+    r = simulate(rep.fits["phase1-classical/stage2/sliders/mu=0"].model, scheme=rep.scheme, dt=rep.dt)
+    for name, color in (("long", "tab:blue"), ("short", "tab:orange")):
+        y = r.x - (r.x[np.searchsorted(r.t, r.event_time("contact", name))] if name == "short" else 0.0)
+        on = r.t >= r.event_time("contact", name)
+        axf.plot(y[on], r.forces[name][on], color=color, label=f"{name} rod, set p = {r.plastic[name][-1]:.4g}")
+        for kind, mk in (("yield", "o"), ("yield-end", "s")):
+            t = r.event_time(kind, name)
+            if t is not None:
+                k = int(np.searchsorted(r.t, t))
+                axf.plot(y[k], r.forces[name][k], mk, color=color, ms=6, label=f"{kind} ({name})")
+        axf.axvline(r.plastic[name][-1], color=color, ls="--", lw=0.8)
+    axf.set_title("Force-crush of the frictionless fit with sliders (dashed: permanent set)", fontsize=10)
+    _finish(axf, xlabel="rod compression y", ylabel="rod force f")
+    return fig
+
+
+FIGURES = {"fig3.png": fig3, "fig4.png": fig4, "fig5.png": fig5, "fig6.png": fig6,
+           "permanent-crush.png": fig_permanent_crush}
 """The figures written by the command."""
 
 
