@@ -404,7 +404,8 @@ def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
     The slider's end of slip (yield-end) is p' = 0: p' at the step's end is taken from the quadratic through
     p_{n-1}, p_n and the trial's p_{n+1} (second order, so the event time is); in the first step after the
     onset, where p' jumped, the locked trial falling back below the yield force (f_y + H p_n) instead.
-    In a step shorter than 1e-6 dt both are rounding noise: the slider keeps slipping through it.
+    In a step shorter than 1e-6 dt the quadratic's p' is rounding noise and the locked trial decides; in one
+    shorter than 1e-12 dt both are, and the slider keeps slipping through it.
     """
     if ctype == _C_CONTACT:
         return x1 - gap[rod]
@@ -415,10 +416,10 @@ def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
     if ctype == _C_YIELD:
         return wk[8, rod]
     if ctype == _C_YIELD_END:
-        if tau < 1e-6 * h:
-            return -1.0
         h1 = rp[rod, 21]
-        if h1 <= 0.0:
+        if h1 <= 0.0 or tau < 1e-6 * h:
+            if tau < 1e-12 * h:
+                return -1.0
             return -wk[8, rod]
         d2 = wk[7, rod] - rp[rod, 18]
         d1 = rp[rod, 20] * h1
