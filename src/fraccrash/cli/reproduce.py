@@ -192,18 +192,23 @@ def fig_permanent_crush(rep: Reproduction):
     ax.set_title("Staged classical fits with and without sliders", fontsize=10)
     _finish(ax)
     r = simulate(rep.fits["phase1-classical/stage2/sliders/mu=0"].model, scheme=rep.scheme, dt=rep.dt)
-    for name, color in (("long", "tab:blue"), ("short", "tab:orange")):
+    axs = axf.twinx()   # the short rod's force is ~50x the long rod's
+    for name, color, axr in (("long", "tab:blue", axf), ("short", "tab:orange", axs)):
         y = r.x - (r.x[np.searchsorted(r.t, r.event_time("contact", name))] if name == "short" else 0.0)
         on = r.t >= r.event_time("contact", name)
-        axf.plot(y[on], r.forces[name][on], color=color, label=f"{name} rod, set p = {r.plastic[name][-1]:.4g}")
+        axr.plot(y[on], r.forces[name][on], color=color, label=f"{name} rod, set p = {r.plastic[name][-1]:.4g}")
         for kind, mk in (("yield", "o"), ("yield-end", "s")):
             t = r.event_time(kind, name)
             if t is not None:
                 k = int(np.searchsorted(r.t, t))
-                axf.plot(y[k], r.forces[name][k], mk, color=color, ms=6, label=f"{kind} ({name})")
-        axf.axvline(r.plastic[name][-1], color=color, ls="--", lw=0.8)
+                axr.plot(y[k], r.forces[name][k], mk, color=color, ms=6, label=f"{kind} ({name})")
+        axr.axvline(r.plastic[name][-1], color=color, ls="--", lw=0.8)
+        axr.set_ylabel(f"{name} rod force (dimensionless)", color=color)
+    axs.legend(fontsize=8, loc="center right")
     axf.set_title("Force-crush of the frictionless fit with sliders (dashed: permanent set)", fontsize=10)
-    _finish(axf, xlabel="rod compression y", ylabel="rod force f")
+    axf.set_xlabel("rod compression y")
+    axf.grid(alpha=0.3)
+    axf.legend(fontsize=8, loc="lower right")
     return fig
 
 
