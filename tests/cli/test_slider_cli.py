@@ -96,6 +96,14 @@ def test_si_file_converts_with_force_and_stiffness_scales():
     assert rod.yield_force == pytest.approx(3e5 / (1500.0 * 9.81), rel=1e-14)
     assert rod.hardening == pytest.approx(2e5 * 15.0**2 / (1500.0 * 9.81**2), rel=1e-14)
     assert u.eps_to_stiffness(rod.hardening) == pytest.approx(2e5, rel=1e-12)
+    from fraccrash.simulate import simulate
+
+    r = simulate(model_from_dict(data))
+    si = r.summary()["si"]
+    p = r.plastic["front"][-1]
+    assert p > 0 and si["permanent_crush"] == {"rod": "front", "x_m": p * u.length}
+    assert si["plastic_set_final_m"]["front"] == p * u.length
+    assert np.array_equal(r.columns()["p_front_m"], r.plastic["front"] * u.length)
 
 
 def test_dump_round_trip_and_dotted_names(tmp_path):
