@@ -119,6 +119,43 @@ def nhtsa() -> dict:
     return doc
 
 
+def paper_global() -> None:
+    """Global fits (all 14 points; tau_x, tau_f, eps of both rods, the engagement time, mu) of two standard
+    Zener rods with and without perfectly plastic sliders at mu = 0 and mu <= 1: does friction still have to
+    stand in for plasticity once the protocol is not staged? (Not part of `fraccrash reproduce`, which must
+    stay within 30 s.)"""
+    from fraccrash.data import paper_data
+    from fraccrash.identify import fit
+    from fraccrash.reproduce import EXPLORE_DT, two_rod_model
+
+    base = two_rod_model(True)
+    free0 = ["long.tau_x", "long.tau_f", "long.eps", "short.tau_x", "short.tau_f", "short.eps", "short.engage_time"]
+    data = paper_data("all")
+    print("| rods | mu | k | SSE | AICc | BIC | mu fitted | permanent crush (long) | set of the short rod |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for sliders in (False, True):
+        for mu in ("mu free", "mu <= 1", "mu = 0"):
+            m, free, bounds = base, list(free0), {}
+            if sliders:
+                m = m.with_values({"long.yield_force": 5.0, "short.yield_force": 50.0})
+                free += ["long.yield_force", "short.yield_force"]
+            if mu == "mu = 0":
+                m = m.with_values({"friction.mu": 0.0})
+            else:
+                free.append("friction.mu")
+                if mu == "mu <= 1":
+                    m = m.with_values({"friction.mu": 1.0})
+                    bounds["friction.mu"] = (0.0, 1.0)
+            t0 = time.perf_counter()
+            r = fit(m, data, free, starts=16, seed=0, explore_dt=EXPLORE_DT, bounds=bounds)
+            sets = simulate(r.model).plastic if sliders else None
+            cells = "- | -" if sets is None else f"{sets['long'][-1]:.4g} | {sets['short'][-1]:.4g}"
+            print(f"| standard Zener{' + sliders' if sliders else ''} | {mu} | {len(free)} | {r.sse:.4g} | "
+                  f"{r.aicc:.2f} | {r.bic:.2f} | {r.model.friction.mu:.3g} | {cells} | "
+                  f"({time.perf_counter() - t0:.1f} s)")
+
+
 if __name__ == "__main__":
     figure_law()
     nhtsa()
+    paper_global()
