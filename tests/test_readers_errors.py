@@ -82,8 +82,8 @@ def test_missing_file_and_options_that_do_not_apply(tmp_path):
     ("accel_g\n1\n1\n1\n", "time", "exactly one time column"),
     ("time_s,velocity_m_s,velocity_m_s2\n0,1,1\n0.0001,1,1\n0.0002,1,1\n", "velocity_m_s2", "unknown unit"),
     ("time_s,displacement_m,displacement_m\n0,1,1\n", "displacement_m", "repeated column"),
-    ("time_s,accel_g\n0,1\n0.0001,inf\n0.0002,1\n", "accel_g", "1 missing or non-finite values .dropouts; the first on line 3.: "
-     "they are not filled in"),
+    ("time_s,accel_g\n0,1\n0.0001,inf\n0.0002,1\n", "accel_g",
+     "1 missing or non-finite values .dropouts; the first on line 3.: they are not filled in"),
     ("time_s,accel_g\n0,1\nx,1\n0.0002,1\n", "line 3, time_s", "not a number"),
     ("time_s,accel_g\n0,1\n0.0001,1\n", "time", "at least 3 samples"),
     ("time_s,accel_g\n0,1\n0,1\n0.0001,1\n", "time", "not increasing at sample 2"),

@@ -3,12 +3,14 @@
 Schema (dimensionless unless ``[units] system = "SI"``)::
 
     [simulation]            t_end (required), dt (required), scheme (optional)
-    [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time
+    [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time;
+                            optional yield_force and hardening (a plastic slider, issue 11)
     [friction]              mu (required in the table), active = "after-approach" | "always" | "never"
     [units]                 system = "SI", mass [kg], v0 [m/s], g [m/s^2] (default 9.81)
 
 In SI files a rod gives ``stiffness`` (N/m) instead of ``eps``, tau_x and tau_f are in s^alpha, t_end,
-dt and engage_time in s and gaps in m; they are converted with eqs. (6) and (16) on loading.
+dt and engage_time in s, gaps in m,
+yield_force in N and hardening in N/m; they are converted with eqs. (6) and (16) on loading.
 Unknown keys are errors: they are typos until proven otherwise.
 """
 
@@ -115,7 +117,8 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
 def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
     label = table.get("name") if isinstance(table.get("name"), str) else f"rods[{index}]"
     stiff_key = "stiffness" if units else "eps"
-    allowed = {k: True for k in (*_ROD_COMMON, stiff_key)} | {"gap": False, "engage_time": False}
+    allowed = {k: True for k in (*_ROD_COMMON, stiff_key)} | {"gap": False, "engage_time": False,
+                                                               "yield_force": False, "hardening": False}
     if units is None and "stiffness" in table:
         raise InputError(f"{label}.stiffness", "only SI model files ([units] system = \"SI\") take stiffness; use eps")
     if units is not None and "eps" in table:
@@ -133,6 +136,8 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
     stiffness = _num(f"{label}.{stiff_key}", table[stiff_key])
     gap = _num(f"{label}.gap", table["gap"]) if "gap" in table else None
     engage = _num(f"{label}.engage_time", table["engage_time"]) if "engage_time" in table else None
+    fy = _num(f"{label}.yield_force", table["yield_force"]) if "yield_force" in table else None
+    hard = _num(f"{label}.hardening", table["hardening"]) if "hardening" in table else None
     if units is not None:
         # checked in SI first, so that the messages quote the file's values (s^alpha, N/m, m, s)
         validate_law(alpha, tau_x, tau_f, stiffness, prefix=label, stiffness_field="stiffness")
@@ -145,8 +150,11 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
         stiffness = units.stiffness_to_eps(stiffness)
         gap = None if gap is None else gap / units.length
         engage = None if engage is None else engage / units.time
+        # the slider's force with the force scale m g, its hardening stiffness like the rod's (eq. 6)
+        fy = None if fy is None else fy / units.force
+        hard = None if hard is None else units.stiffness_to_eps(hard)
     return Rod(name=table["name"], alpha=alpha, tau_x=tau_x, tau_f=tau_f, eps=stiffness, gap=gap,
-               engage_time=engage)
+               engage_time=engage, yield_force=fy, hardening=hard)
 
 
 def _units(table: Any) -> SIUnits | None:
@@ -211,12 +219,18 @@ def dump_model(model: Model, *, dt: float | None = None, scheme: str | None = No
         if u is None:
             lines += [f"tau_x = {_fmt(r.tau_x)}", f"tau_f = {_fmt(r.tau_f)}", f"eps = {_fmt(r.eps)}"]
             lines.append(f"gap = {_fmt(r.gap)}" if r.gap is not None else f"engage_time = {_fmt(r.engage_time)}")
+            lines += [f"{k} = {_fmt(getattr(r, k))}" for k in ("yield_force", "hardening")
+                      if getattr(r, k) is not None]
         else:
             lines += [f"tau_x = {_fmt(u.tau_to_si(r.tau_x, r.alpha))}  # s^alpha",
                       f"tau_f = {_fmt(u.tau_to_si(r.tau_f, r.alpha))}  # s^alpha",
                       f"stiffness = {_fmt(u.eps_to_stiffness(r.eps))}  # N/m"]
             lines.append(f"gap = {_fmt(r.gap * u.length)}  # m" if r.gap is not None
                          else f"engage_time = {_fmt(r.engage_time * u.time)}  # s")
+            if r.yield_force is not None:  # the slider in N and N/m, as load_model reads them
+                lines.append(f"yield_force = {_fmt(r.yield_force * u.force)}  # N")
+            if r.hardening is not None:
+                lines.append(f"hardening = {_fmt(u.eps_to_stiffness(r.hardening))}  # N/m")
     if model.friction.active != "never":
         lines += ["", "[friction]", f"mu = {_fmt(model.friction.mu)}", f'active = "{model.friction.active}"']
     return "\n".join(lines) + "\n"

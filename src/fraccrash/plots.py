@@ -14,7 +14,8 @@ from .result import SimulationResult
 
 _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: ("black", ":"),
                 EventKind.SEPARATION: ("tab:red", "--"), EventKind.RECONTACT: ("tab:purple", "--"),
-                EventKind.CAPTURE: ("tab:blue", "-."), EventKind.IMPACT_END: ("gray", "-")}
+                EventKind.CAPTURE: ("tab:blue", "-."), EventKind.IMPACT_END: ("gray", "-"),
+                EventKind.YIELD: ("tab:orange", "-."), EventKind.YIELD_END: ("tab:brown", ":")}
 
 
 # x and v have their own colours; forces take theirs from a palette that repeats neither them nor an event's

@@ -58,6 +58,9 @@ class EnergyAccount:
     """Work of friction, integral of q dx (>= 0: dissipated)."""
     residual: np.ndarray
     """KE(0) - KE - sum W_i - W_q."""
+    plastic: Mapping[str, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
+    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule; issue 11): the part of
+    W_i dissipated in its slider (W_i = int f_i dy_ve + int f_i dp_i, so the balance above still closes)."""
 
     @property
     def initial_kinetic(self) -> float:
@@ -67,7 +70,8 @@ class EnergyAccount:
         """The account at the last step, as written to summary.json."""
         return {"initial_kinetic": float(self.kinetic[0]), "kinetic": float(self.kinetic[-1]),
                 "absorbed": {k: float(v[-1]) for k, v in self.rods.items()},
-                "friction": float(self.friction[-1]), "residual": float(self.residual[-1])}
+                "friction": float(self.friction[-1]), "residual": float(self.residual[-1]),
+                **({"plastic": {k: float(v[-1]) for k, v in self.plastic.items()}} if self.plastic else {})}
 
 
 FORCE_TOL = 1e-12
@@ -111,7 +115,9 @@ class Invariants:
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
-    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu).
+    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu);
+    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (issue 11: the
+      plastic set never decreases; 0 without sliders).
     """
 
     checks: tuple[Check, ...]
@@ -135,7 +141,7 @@ class Invariants:
 
 def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarray], friction: np.ndarray,
                      events: tuple[Event, ...], energy: EnergyAccount, mu: float | None,
-                     energy_tolerance: float) -> Invariants:
+                     energy_tolerance: float, plastic: Mapping[str, np.ndarray] | None = None) -> Invariants:
     """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
     ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
     fmax = max([float(f.max()) for f in forces.values()] + [1e-300])
@@ -164,6 +170,10 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
     if mu is not None and any(e.kind is EventKind.CAPTURE for e in events):
         F = sum(float(f[-1]) for f in forces.values())
         cap = max(0.0, (abs(F) - mu) / max(mu, 1.0))
+    pdec = 0.0
+    for p in (plastic or {}).values():
+        if p.size > 1 and float(np.max(p)) > 0.0:
+            pdec = max(pdec, float(-np.min(np.diff(p))) / float(np.max(p)))
     return Invariants(checks=(
         Check("negative_force", max(0.0, -fmin) / fmax, FORCE_TOL, "rod forces are >= 0"),
         Check("force_while_separated", sep / fmax, FORCE_TOL, "a rod out of contact carries no force"),
@@ -172,6 +182,7 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
         Check("energy_created", created, energy_tolerance,
               "no energy is created beyond the scheme's error (residual / KE(0))"),
         Check("capture_outside_friction_cone", cap, CAPTURE_TOL, "a capture needs |sum f| <= mu"),
+        Check("plastic_set_decreasing", max(pdec, 0.0), FORCE_TOL, "a slider's plastic set never decreases"),
     ))
 
 
@@ -211,6 +222,8 @@ class SimulationResult:
     """The friction bound of the model (for the capture check); None: not checked."""
     energy_tolerance: float = 1e-9
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
+    plastic: Mapping[str, np.ndarray] | None = None
+    """Plastic set p of each rod by rod name (issue 11: y = y_ve + p, p never decreases); None: no slider."""
     energy: EnergyAccount = field(init=False)
     """Energy account over time."""
     invariants: Invariants = field(init=False)
@@ -227,12 +240,16 @@ class SimulationResult:
         left = self.forces_left or {}
         rods = {k: cumulative_work(f, self.x, left.get(k)) for k, f in self.forces.items()}
         wq = friction_work(self.friction, self.x)
+        wp = {}
+        if self.plastic is not None:
+            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
+            wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}
         residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
         object.__setattr__(self, "energy", EnergyAccount(
             kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
-            friction=_frozen(wq), residual=_frozen(residual)))
+            friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp)))
         inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
-                               self.energy_tolerance)
+                               self.energy_tolerance, self.plastic)
         object.__setattr__(self, "invariants", inv)
         if not inv.ok and "invariant violated" not in self.status:
             object.__setattr__(self, "status", f"{self.status}; invariant violated: " + "; ".join(inv.violations))
@@ -243,6 +260,15 @@ class SimulationResult:
         """(time, x) of the maximum displacement."""
         i = int(np.argmax(self.x))
         return float(self.t[i]), float(self.x[i])
+
+    @property
+    def permanent_crush(self) -> tuple[str | None, float]:
+        """(rod, p) for the front rod, the first one to touch the wall: its final plastic set is the
+        permanent crush a tape measure finds after the test (issue 11); p = 0 without a slider."""
+        first = next((e.rod for e in self.events if e.kind is EventKind.CONTACT), None)
+        if first is None or self.plastic is None:
+            return first, 0.0
+        return first, float(self.plastic[first][-1])
 
     @property
     def final(self) -> tuple[float, float, float]:
@@ -270,12 +296,17 @@ class SimulationResult:
         out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.status,
                "events": [e.as_dict() for e in self.events],
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
+               **self._plastic_summary(),
                "forces_final": self.forces_final, "energy": self.energy.final(),
                "invariants": self.invariants.as_dict()}
         if self.units is not None:
             u = self.units
             out["si"] = {"mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g,
                          "max_crush": {"t_s": tm * u.time, "x_m": xm * u.length},
+                         **({"permanent_crush": {"rod": self.permanent_crush[0],
+                                                 "x_m": self.permanent_crush[1] * u.length},
+                             "plastic_set_final_m": {k: float(p[-1]) * u.length for k, p in self.plastic.items()}}
+                            if self.plastic is not None else {}),
                          "final": {"t_s": tf * u.time, "x_m": xf * u.length, "v_m_s": vf * u.velocity},
                          "forces_final_N": {k: v * u.force for k, v in self.forces_final.items()},
                          "energy_J": {"initial_kinetic": 0.5 * u.mass * u.v0**2,
@@ -283,6 +314,14 @@ class SimulationResult:
                                                    for k, w in self.energy.rods.items()},
                                       "friction": float(self.energy.friction[-1]) * u.mass * u.v0**2}}
         return out
+
+    def _plastic_summary(self) -> dict:
+        """summary.json's permanent crush (beside the maximum dynamic crush) and plastic sets, with sliders."""
+        if self.plastic is None:
+            return {}
+        rod, p = self.permanent_crush
+        return {"permanent_crush": {"rod": rod, "x": p},
+                "plastic_set_final": {k: float(v[-1]) for k, v in self.plastic.items()}}
 
     def resample(self, dt: float | None = None) -> dict[str, np.ndarray]:
         """t, x, v, a, q and the forces on the uniform grid k*dt (default: the run's nominal step).
@@ -311,6 +350,8 @@ class SimulationResult:
         """The trajectory as named columns (the layout of trajectory.csv)."""
         cols: dict[str, np.ndarray] = {"t": self.t, "x": self.x, "v": self.v, "a": self.a}
         cols.update({f"f_{k}": v for k, v in self.forces.items()})
+        if self.plastic is not None:
+            cols.update({f"p_{k}": v for k, v in self.plastic.items()})
         cols["q"] = self.friction
         cols["phase"] = self.phase
         if self.units is not None:
@@ -318,6 +359,8 @@ class SimulationResult:
             cols.update({"t_s": self.t * u.time, "x_m": self.x * u.length, "v_m_s": self.v * u.velocity,
                          "a_m_s2": self.a * u.acceleration})
             cols.update({f"f_{k}_N": v * u.force for k, v in self.forces.items()})
+            if self.plastic is not None:
+                cols.update({f"p_{k}_m": v * u.length for k, v in self.plastic.items()})
             cols["q_N"] = self.friction * u.force
         return cols
 

@@ -237,7 +237,12 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     settings_t_end = sim.t_end if t_end is None else t_end
     Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
     check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt")
-    name = get_scheme(scheme if scheme is not None else sim.scheme).name
+    method = get_scheme(scheme if scheme is not None else sim.scheme)
+    name = method.name
+    slider = [r.name for r in model.rods if r.has_slider] + [n for n in names if n.endswith(".yield_force")]
+    if slider and not method.supports_slider:
+        raise InputError("--scheme", f"scheme {name!r} has no plastic slider ({slider[0].split('.')[0]} yields): "
+                         "use pt2")
     size = math.prod(a.count for a in axes)
     need = size * _ROW_BYTES * (len(model.rods) * 2 + 12 + len(axes))
     have = available_memory()

@@ -81,4 +81,7 @@ def test_compare_models_candidates_are_the_library_s():
     from fraccrash.cli import compare_models
     from fraccrash.pulse.comparison import CANDIDATES
 
+    from fraccrash.pulse.comparison import SLIDER_CANDIDATES
+
     assert compare_models.CANDIDATE_NAMES == tuple(name for name, _, _ in CANDIDATES)
+    assert compare_models.SLIDER_CANDIDATE_NAMES == tuple(c[0] for c in SLIDER_CANDIDATES)

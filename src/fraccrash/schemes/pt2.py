@@ -39,6 +39,14 @@ when every rod has left the wall after the approach), discretised at second orde
   instant, so every event time is a grid node (engage_time is a node by construction) and friction
   never acts along the motion. At a velocity zero the static condition |F| <= mu decides capture (the
   run stops) or slip in the direction of -F.
+* **Plastic sliders** (issue 11; ``Rod.yield_force``, ``Rod.hardening``): a rod's compression is
+  y = y_ve + p, the Zener law acting on y_ve. Within a step the locked trial f_tr = A (x - g - p_n) + B
+  gives the slip dp = max(0, f_tr - f_y - H p_n)/(A + H), so each rod's force stays a monotone piecewise-
+  linear function of x_{n+1} (one more breakpoint, at its yield force) and the step is solved exactly as
+  above. Yield onset (f_tr reaching f_y + H p) and yield end (p' = 0, from the quadratic through p_{n-1},
+  p_n, p_{n+1}; bisection) are events located like the others, so both are grid nodes; order 2 (tested
+  against an independent alpha = 1 hybrid reference). A stiff rod that yields inside its contact layer
+  carries the graded steps' error (set by ``grade_theta``, not dt) into its plastic set.
 * **Stiff rods.** A rod whose relaxation time t_r = tau_f^(1/alpha) is below the step (the paper's
   short rod, tau_f = 1e-4 at beta = 0.95; 5e-7 in the classical model) has a boundary layer after each
   contact, re-contact and friction switch; the steps there grow geometrically from
@@ -71,7 +79,7 @@ from ..errors import InputError
 from ..fractional.soe import soe_kernel
 from ..model import Model
 from . import _pt2_kernel as K
-from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays
+from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays, slider_arrays
 from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
@@ -99,6 +107,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rods = model.rods
     R = len(rods)
     alpha, tau_x, tau_f, eps, gap, eng = rod_arrays(model)
+    fy, hard = slider_arrays(model)
     # Every rod is integrated with its own law. tau_f > 0, alpha = 1: the exact relaxation within the step
     # (KIND_ZENER1); tau_f > 0, alpha < 1: the product-trapezoidal integral form (KIND_ZENER); tau_f = 0:
     # the Kelvin-Voigt derivative form (KIND_KV). No rod is switched to another law (issue 9).
@@ -134,11 +143,12 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
         ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
+        pl = np.zeros((R, cap))
         last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
                                       float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
                                       int(n_direct), float(grade_theta), float(grade_ratio),
                                       K.KV_GRADE_T if grade else 0.0,
-                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod)
+                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
@@ -147,7 +157,8 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t[:m].copy(), x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(), forces=f[:, :m].copy(),
                          forces_left=fl[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
-                         events=events, status=STATUS[status])
+                         events=events, status=STATUS[status],
+                         plastic=pl[:, :m].copy() if np.any(np.isfinite(fy)) else None)
 
 
 @register_scheme
@@ -159,6 +170,7 @@ class PT2Scheme(Scheme):
     description = "second-order product-trapezoidal + Newmark, events located inside the step, SOE fast memory"
     # trapezoidal mechanics and trapezoidal work integrals conserve the account to rounding (<= 1.1e-13 measured)
     energy_tolerance = 1e-9
+    supports_slider = True
 
     def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True) -> None:
         self.memory = memory
