@@ -277,9 +277,15 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         return x1, 0.0, 0.0
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
+    # Only a Kelvin-Voigt rod in contact at node n (rp[i, 14]) is in contact over the step. A rod separated
+    # at node n that the trial puts in contact is at its re-contact instant (the event search cuts the step
+    # there, and whether A y + B lands at +1e-17 or -1e-17 is rounding): its values at the step's end are
+    # left limits (f ~ 0, the separated y'), the jump to eps (y + tau_x v) is applied at the node after the
+    # step. Giving it y' = v and the jumped force here would push the whole step with the post-jump force
+    # (v off by tau f / 2, erratic in dt) and make the re-contact event function jump.
     smooth = False
     for i in range(R):
-        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0:
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0:
             smooth = True
     if smooth:
         # alpha = 1 Kelvin-Voigt rods in contact: f = eps (y + tau_x v1) from the smooth v1 rather than
@@ -287,15 +293,15 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk):
         # acceleration carried to the next step is the one of the stored forces
         F = 0.0
         for i in range(R):
-            if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and wk[3, i] > 0.0:
+            if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0:
                 F += max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
             else:
                 F += wk[3, i]
         a1 = -(F + q_now)
         v1 = vn + 0.5 * tau * (an + a1)
     for i in range(R):
-        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and wk[3, i] > 0.0:
-            # a Kelvin-Voigt rod in contact: y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
+        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0:
+            # a Kelvin-Voigt rod in contact (since node n at least): y' = v. The trapezoidal derivative 2 (y1 - y_n)/tau - y'_n equals
             # v1 algebraically, but its parasitic root -1 would carry the rounding of the difference on
             # undamped (a +-1e-9 force ringing that spoils slow separation crossings): keep v1 itself
             wk[5, i] = v1
