@@ -111,3 +111,35 @@ def test_separation_and_recontact_times_lie_in_the_step_where_the_force_changes(
         assert f[k_sep - 1] > 0.0 and r.t[k_sep - 1] - 1e-12 <= t_sep <= r.t[k_sep] + 1e-12, (dt, t_sep)
         k_rec = int(np.flatnonzero((r.t > t_sep) & (f > 0.0))[0])               # first node with force again
         assert f[k_rec - 1] == 0.0 and r.t[k_rec - 1] - 1e-12 <= t_rec <= r.t[k_rec] + 1e-12, (dt, t_rec)
+
+
+# halving and non-halving steps: where a re-contact falls inside its step differs from one to the next
+STEADY_STEPS = (1e-3, 5e-4, 3.5e-4, 2.5e-4, 1.7e-4, 1.25e-4, 8e-5, 6.25e-5, 3.125e-5)
+
+
+def test_pt2_kelvin_voigt_recontact_error_constant_is_steady_in_dt():
+    """x error / dt^2 of the alpha = 1 Kelvin-Voigt re-contact case stays within a factor 2 of its median
+    over halving and non-halving dt, and the velocity's within 1.5 (an O(dt) error switched on by where the
+    re-contact falls in its step, or by rounding, shows as an erratic constant that a slope over halving
+    steps can miss). At the re-contact node the left limit of the force is the separated rod's 0 and the
+    right limit the exact jump eps (y + tau_x v)."""
+    rods = [dict(FRONT, tau_f=0.0), BACK]
+    ref = _kv_reference()
+    t_cap = ref.first("capture")
+    cx, cv = [], []
+    for dt in STEADY_STEPS:
+        r = fc.simulate(model_of(rods), scheme="pt2", dt=dt, t_end=T_END)
+        keep = r.t < t_cap - 2 * dt
+        x, v, _ = ref.state(r.t[keep])
+        cx.append(np.abs(r.x[keep] - x).max() / dt ** 2)
+        cv.append(np.abs(r.v[keep] - v).max() / dt ** 2)
+        k = int(np.flatnonzero(r.t == r.event_time("recontact", "r0"))[0])
+        # 0 to the rounding of A y + B (A ~ 2 eps tau_x / tau on a short re-contact step: 7e-12 measured);
+        # the jump itself is 0.029
+        assert abs(r.forces_left["r0"][k]) < 1e-8, (dt, r.forces_left["r0"][k])
+        _, _, f = ref.state(np.array([r.t[k] + 1e-13]))
+        assert abs(r.forces["r0"][k] - f[0, 0]) < 50.0 * dt ** 2, (dt, r.forces["r0"][k], f[0, 0])
+    cx, cv = np.array(cx), np.array(cv)
+    table = "\n".join(f"{dt:10.3g} {a:8.3f} {b:8.2f}" for dt, a, b in zip(STEADY_STEPS, cx, cv))
+    assert np.all(cx <= 2.0 * np.median(cx)) and np.all(cx >= 0.5 * np.median(cx)), table
+    assert np.all(cv <= 1.5 * np.median(cv)) and np.all(cv >= cv.max() / 1.5), table
