@@ -783,7 +783,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 f[i, n1] = 0.0
                 slips = False
                 if nomem[i] and kind[i] == KIND_KV:
-                    f[i, n1] = eps[i] * tau_x[i] * v[n1]
+                    # the jump f = eps tau_x y' with y = 0; a rod engaged (at its engage_time) while the block
+                    # moves away pushes nothing: contact is unilateral, f = max(0, .), and it separates at once
+                    f[i, n1] = max(eps[i] * tau_x[i] * v[n1], 0.0)
                     if has_sl[i]:
                         f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], 0.0, mR[i, n1], eps[i], tau_x[i], rp)
                     changed = True
@@ -817,7 +819,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                 if kind[i] == KIND_KV:
                     mR[i, n1] = v[n1]        # y' jumps to the block velocity: right-hand value
                     if nomem[i]:
-                        f[i, n1] = eps[i] * (ycur[i] + tau_x[i] * v[n1])  # the Kelvin-Voigt jump
+                        f[i, n1] = max(eps[i] * (ycur[i] + tau_x[i] * v[n1]), 0.0)  # the Kelvin-Voigt jump
                         changed = True
                         if has_sl[i]:
                             f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], ycur[i], mR[i, n1], eps[i],
