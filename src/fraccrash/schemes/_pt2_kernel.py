@@ -247,11 +247,25 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         # x1 + cc sum_i f_i(x1) = r, each f_i monotone piecewise linear (slope A_i from bp_i; A_i H_i/(A_i + H_i)
         # from by_i with a slider): piecewise linear and increasing, solved exactly over the sorted breakpoints
         m = 0
+        # insertion sort (stable) of rod i's f = 0 breakpoint (entry i) then its yield breakpoint (R + i), written
+        # out here: a helper taking the arrays cost ~0.1 us a step in reference counting (issue 11 perf)
         for i in range(R):
-            if ri[i, 0] != 0:
-                m = _insert(so, m, i, bp[i], bp, by, R)
-                if rp[i, 16] < math.inf:
-                    m = _insert(so, m, R + i, by[i], bp, by, R)
+            if ri[i, 0] == 0:
+                continue
+            for e in (i, R + i):
+                if e >= R and not rp[i, 16] < math.inf:
+                    break
+                key = bp[i] if e < R else by[i]
+                k = m
+                while k > 0:
+                    o = so[k - 1]
+                    ko = bp[o] if o < R else by[o - R]
+                    if not ko > key:
+                        break
+                    so[k] = o
+                    k -= 1
+                so[k] = e
+                m += 1
         S = 0.0
         T = 0.0
         x1 = r
@@ -316,7 +330,10 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     # (v off by tau f / 2, erratic in dt) and make the re-contact event function jump.
     smooth = False
     for i in range(R):
-        if _kv1_locked(ri, rp, wk, i):
+        # an alpha = 1 Kelvin-Voigt rod in contact over the step (at node n, rp[i, 14], and pushing at its end)
+        # whose slider, if any, did not slip (tested inline: a helper taking the arrays cost ~40 ns a call)
+        if (ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0
+                and wk[7, i] == rp[i, 18]):
             smooth = True
     if smooth:
         # alpha = 1 Kelvin-Voigt rods in contact (their slider, if any, locked): f = eps (y + tau_x v1) from the
@@ -324,7 +341,8 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         # v1 follow, so the acceleration carried to the next step is the one of the stored forces
         F = 0.0
         for i in range(R):
-            if _kv1_locked(ri, rp, wk, i):
+            if (ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0
+                    and wk[7, i] == rp[i, 18]):
                 F += max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
             else:
                 F += wk[3, i]
@@ -376,14 +394,6 @@ def _kv_cap(i, f, y, yd, eps, tau_x, rp):
 
 
 @njit
-def _kv1_locked(ri, rp, wk, i):
-    """An alpha = 1 Kelvin-Voigt rod in contact over this trial step (in contact at node n, rp[i, 14], and
-    pushing at its end) whose slider (if any) did not slip."""
-    return (ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0
-            and wk[7, i] == rp[i, 18])
-
-
-@njit
 def _gref(rp, i):
     """The reference position of rod i's viscoelastic part: its gap, plus its plastic set with a slider."""
     if rp[i, 16] < math.inf:
@@ -392,23 +402,14 @@ def _gref(rp, i):
 
 
 @njit
-def _insert(so, m, e, key, bp, by, R):
-    """Insert breakpoint e (k < R: bp[k]; R + k: by[k]) with value ``key`` into the sorted so[:m] (stable)."""
-    k = m
-    while k > 0:
-        o = so[k - 1]
-        ko = bp[o] if o < R else by[o - R]
-        if not ko > key:
-            break
-        so[k] = o
-        k -= 1
-    so[k] = e
-    return m + 1
-
-
-@njit
-def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
+def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     """Event functions, normalised so that the event has happened when psi > 0.
+
+    Scalars only, read by the caller for the candidate's rod: dx = x1 - gap (contact), ogap = the free-end
+    gap wk[6] (separation / re-contact), fyl = the yield function wk[8], d2 = p_{n+1} - p_n, pd1 = p' on the
+    last step and h1 its length (yield-end). With the arrays as arguments numba did not inline this function
+    and each of its ~5 calls a step paid the call and the arrays' reference counting (pt2 1.55x slower on
+    models without sliders after issue 11).
 
     The slider's end of slip (yield-end) is p' = 0: p' at the step's end is taken from the quadratic through
     p_{n-1}, p_n and the trial's p_{n+1} (second order, so the event time is); in the first step after the
@@ -417,21 +418,19 @@ def _psi(ctype, rod, s, x1, v1, gap, wk, tau, rp, h):
     shorter than 1e-12 dt both are, and the slider keeps slipping through it.
     """
     if ctype == _C_CONTACT:
-        return x1 - gap[rod]
+        return dx
     if ctype == _C_SEPARATION:
-        return -wk[6, rod]
+        return -ogap
     if ctype == _C_RECONTACT:
-        return wk[6, rod]
+        return ogap
     if ctype == _C_YIELD:
-        return wk[8, rod]
+        return fyl
     if ctype == _C_YIELD_END:
-        h1 = rp[rod, 21]
         if h1 <= 0.0 or tau < 1e-6 * h:
             if tau < 1e-12 * h:
                 return -1.0
-            return -wk[8, rod]
-        d2 = wk[7, rod] - rp[rod, 18]
-        d1 = rp[rod, 20] * h1
+            return -fyl
+        d1 = pd1 * h1
         return -(d2 * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau)))
     if ctype == _C_STOP0:
         return -s * v1 / tau
@@ -650,7 +649,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         best_c = -1
         immediate = -1
         for c in range(nc):
-            p1 = _psi(c_type[c], c_rod[c], s, x1, v1, gap, wk, tau, rp, h)
+            rc = max(c_rod[c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
+            p1 = _psi(c_type[c], s, x1 - gap[rc], v1, wk[6, rc], wk[8, rc], wk[7, rc] - rp[rc, 18], rp[rc, 20],
+                      rp[rc, 21], tau, h)
             p0 = c_psi0[c]
             if p1 > 0.0 and p0 <= 0.0:
                 if p0 == 0.0:
@@ -669,7 +670,8 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
                     if c_type[c] == _C_YIELD_END or not (cpt > lo and cpt < hi):
                         cpt = 0.5 * (lo + hi)
                     xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
-                    fc = _psi(c_type[c], c_rod[c], s, xc, vc, gap, wk, cpt, rp, h)
+                    fc = _psi(c_type[c], s, xc - gap[rc], vc, wk[6, rc], wk[8, rc], wk[7, rc] - rp[rc, 18],
+                              rp[rc, 20], rp[rc, 21], cpt, h)
                     if fc > 0.0:
                         hi = cpt
                         fhi = fc
@@ -733,7 +735,9 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
         for c in range(nc):
-            c_hit[c] = (c == best_c) or (_psi(c_type[c], c_rod[c], s, x1, v1, gap, wk, tau, rp, h) > 0.0
+            rc = max(c_rod[c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
+            c_hit[c] = (c == best_c) or (_psi(c_type[c], s, x1 - gap[rc], v1, wk[6, rc], wk[8, rc],
+                                              wk[7, rc] - rp[rc, 18], rp[rc, 20], rp[rc, 21], tau, h) > 0.0
                                          and c_psi0[c] <= 0.0)
         # -- commit node n + 1 ----------------------------------------------------------------------
         n1 = n + 1
