@@ -4,7 +4,7 @@ Run:  python benchmarks/bench_slider.py [--quick]
 
 The same two rods (alpha = 0.328 / 0.95, examples/paper-two-rod-fractional.toml, friction mu = 0.5 after the
 approach) once as they are and once with a slider on each rod (long: f_y = 2.5, H = 20; short: f_y = 30, H = 0;
-both rods yield). Scheme pt2, t in [0, 0.151]. For each dt: median wall time of repeated runs after a
+both rods yield). Scheme pt2, t in [0, 0.151]. For each dt: median wall time (ms) of repeated runs after a
 warm-up (numba compilation excluded), the ratio with / without measured side by side in the same process, and
 the error each run achieved (max |x - x_ref| on the run's grid, x_ref the same model at dt = 2.5e-6, linear
 interpolation of the reference, which is O(1e-12) there).
@@ -59,7 +59,7 @@ def main() -> None:
     print(f"events with sliders: {', '.join(kinds)}")
     print(f"permanent crush (long rod's plastic set) with sliders: {refs['model1'].permanent_crush[1]:.6g}")
     dts = [1e-4, 2.5e-5] if args.quick else [4e-4, 1e-4, 2.5e-5, 1e-5]
-    print(f"{'dt':>8} {'median no slider (s)':>21} {'error':>9} {'median sliders (s)':>19} {'error':>9} {'ratio':>6}")
+    print(f"{'dt':>8} {'median no slider (ms)':>22} {'error':>9} {'median sliders (ms)':>20} {'error':>9} {'ratio':>6}")
     for dt in dts:
         rep = 5 if args.quick else (15 if dt >= 1e-4 else 7)
         out = []
@@ -69,7 +69,7 @@ def main() -> None:
             err = float(np.max(np.abs(r.x - np.interp(r.t, ref.t, ref.x))))
             out.append((median_time(lambda m=m, dt=dt: simulate(m, dt=dt), rep), err))
         (t0, e0), (t1, e1) = out
-        print(f"{dt:8.1e} {t0:21.4f} {e0:9.2e} {t1:19.4f} {e1:9.2e} {t1 / t0:6.2f}")
+        print(f"{dt:8.1e} {1e3 * t0:22.3f} {e0:9.2e} {1e3 * t1:20.3f} {e1:9.2e} {t1 / t0:6.2f}")
 
 
 if __name__ == "__main__":
