@@ -8,6 +8,8 @@
     python tools/mutation.py --report mutation.md # also write the report as Markdown
     python tools/mutation.py --render run.log     # the report again from a run's log (e.g. after an
                                                   # equivalence argument in mutants.toml changed)
+    python tools/mutation.py --deselect NODEID    # leave out a test that fails unmutated (a known bug
+                                                  # being fixed elsewhere); the report names it
 
 Why a curated script and not mutmut or cosmic-ray: the code where a wrong number misleads a user is
 mostly numba-compiled (the pt2 and gl stepping loops, the SOE and Grünwald-Letnikov helpers). mutmut 3
@@ -128,12 +130,13 @@ def env_for(repo: Path, cache: Path) -> dict[str, str]:
     return env
 
 
-def run_tests(repo: Path, tests: list[str], env: dict[str, str], timeout: float) -> tuple[str, str, float]:
+def run_tests(repo: Path, tests: list[str], env: dict[str, str], timeout: float,
+              deselect: tuple[str, ...] = ()) -> tuple[str, str, float]:
     files = [t for t in tests if (repo / t).exists()]
     if not files:
         return "error", "no test file of the set exists", 0.0
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header", "-W",
-           "ignore::UserWarning", *files]
+           "ignore::UserWarning", *(f"--deselect={d}" for d in deselect), *files]
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, cwd=repo, env=env, capture_output=True, text=True, timeout=timeout)
@@ -157,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tests-from", metavar="REV", help="use the tests/ of this git revision")
     ap.add_argument("--report", metavar="FILE", help="also write the report (Markdown) here")
     ap.add_argument("--render", metavar="LOG", type=Path, help="only render the report of a run's log")
+    ap.add_argument("--deselect", metavar="NODEID", action="append", default=[],
+                    help="a pytest node id to leave out of every test set (repeatable); for a test that "
+                         "fails unmutated, so that the baseline passes. The report lists it")
     ap.add_argument("--scratch", metavar="DIR", type=Path, default=SCRATCH,
                     help=f"scratch directory (default {SCRATCH}); two runs at once need two")
     args = ap.parse_args(argv)
@@ -170,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(mutants)} mutants apply cleanly")
         return 0
     if args.render:
-        report = render_log(args.render, {m.id: m for m in mutants}, args.tests_from)
+        report = render_log(args.render, {m.id: m for m in mutants}, args.tests_from, tuple(args.deselect))
         print(report)
         if args.report:
             Path(args.report).write_text(report)
@@ -183,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         mutants = [m for m in mutants if m.id in wanted]
 
+    deselect = tuple(args.deselect)
     repo = prepare(args.tests_from, scratch)
     warm = scratch / "numba-warm"
     shutil.rmtree(warm, ignore_errors=True)
@@ -199,9 +206,10 @@ def main(argv: list[str] | None = None) -> int:
     base_time: dict[str, float] = {}
     t_start = time.perf_counter()
     for name in used:
-        status, detail, dt = run_tests(repo, sets[name], env, timeout=3600)
+        status, detail, dt = run_tests(repo, sets[name], env, timeout=3600, deselect=deselect)
         if status != "survived":
-            print(f"baseline: test set {name!r} does not pass unmutated: {detail}", file=sys.stderr)
+            print(f"baseline: test set {name!r} does not pass unmutated: {detail} (a known failure: --deselect it)",
+                  file=sys.stderr)
             return 1
         base_time[name] = dt
         print(f"baseline {name:<11} {dt:6.1f} s", flush=True)
@@ -220,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
                 shutil.copytree(warm, cache)
         try:
             timeout = max(300.0, 5.0 * base_time[m.tests] + (60.0 if cache != warm else 0.0))
-            status, detail, dt = run_tests(repo, sets[m.tests], env_for(repo, cache), timeout)
+            status, detail, dt = run_tests(repo, sets[m.tests], env_for(repo, cache), timeout, deselect)
         finally:
             target.write_text(original)
             os.utime(target, ns=(st.st_atime_ns, st.st_mtime_ns))   # the warm cache stays valid
@@ -230,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     total = time.perf_counter() - t_start
     shutil.rmtree(scratch / "numba-mutant", ignore_errors=True)
 
-    report = render(outcomes, total, args.tests_from)
+    report = render(outcomes, total, args.tests_from, deselect)
     print()
     print(report)
     if args.report:
@@ -242,7 +250,7 @@ LOG_LINE = re.compile(r"^\[\s*\d+/\d+\] (\S+)\s+(killed|survived|timeout|error)\
                       r"(?: \(argued equivalent\))?$")
 
 
-def render_log(log: Path, by_id: dict[str, Mutant], tests_from: str | None) -> str:
+def render_log(log: Path, by_id: dict[str, Mutant], tests_from: str | None, deselect: tuple[str, ...] = ()) -> str:
     """The report of a finished run from its log lines, with the mutants' current arguments."""
     outcomes = []
     for line in log.read_text().splitlines():
@@ -250,18 +258,21 @@ def render_log(log: Path, by_id: dict[str, Mutant], tests_from: str | None) -> s
         if m:
             outcomes.append(Outcome(by_id[m.group(1)], m.group(2), m.group(4), float(m.group(3))))
     wall = re.search(r"Wall time ([\d.]+) min", log.read_text())
-    return render(outcomes, 60 * float(wall.group(1)) if wall else float("nan"), tests_from)
+    return render(outcomes, 60 * float(wall.group(1)) if wall else float("nan"), tests_from, deselect)
 
 
-def render(outcomes: list[Outcome], total: float, tests_from: str | None) -> str:
+def render(outcomes: list[Outcome], total: float, tests_from: str | None, deselect: tuple[str, ...] = ()) -> str:
     counted = [o for o in outcomes if not o.mutant.equivalent]
     killed = [o for o in counted if o.status in ("killed", "timeout")]
     score = 100.0 * len(killed) / len(counted) if counted else float("nan")
     lines = [f"# Mutation testing report ({'tests of ' + tests_from if tests_from else 'working-tree tests'})", "",
              f"{len(outcomes)} mutants, {len(outcomes) - len(counted)} argued equivalent; "
              f"killed {len(killed)} of {len(counted)} non-equivalent: **{score:.1f} %**. "
-             f"Wall time {total / 60:.1f} min.", "",
-             "| mutant | file | result | s | detail |", "|---|---|---|---|---|"]
+             f"Wall time {total / 60:.1f} min.", ""]
+    if deselect:
+        lines += ["Deselected (they fail unmutated, so they kill nothing here): "
+                  + ", ".join(f"`{d}`" for d in deselect) + ".", ""]
+    lines += ["| mutant | file | result | s | detail |", "|---|---|---|---|---|"]
     for o in outcomes:
         res = o.status + (" (equivalent)" if o.mutant.equivalent else "")
         lines.append(f"| {o.mutant.id} | {o.mutant.file} | {res} | {o.seconds:.0f} | {o.detail} |")

@@ -113,6 +113,15 @@ def test_invariants_and_event_order_hold(runs):
             check_event_order(r)
 
 
+def test_pt2_nodes_obey_the_equation_of_motion(runs):
+    """x'' = -F - q at every node of pt2 (a is the value right after the node, with the stored forces)."""
+    for seed, _, *results in runs:
+        for r in results[:2]:
+            F = sum(r.forces.values())
+            res = float(np.abs(r.a + F + r.friction).max()) / max(1.0, float(np.abs(F).max()))
+            assert res < 1e-12, (seed, r.dt, res)
+
+
 def test_scripts_agree_between_steps_and_schemes(runs):
     undecided = []
     for seed, m, a, b, g in runs:

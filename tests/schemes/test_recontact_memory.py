@@ -111,3 +111,29 @@ def test_separation_and_recontact_times_lie_in_the_step_where_the_force_changes(
         assert f[k_sep - 1] > 0.0 and r.t[k_sep - 1] - 1e-12 <= t_sep <= r.t[k_sep] + 1e-12, (dt, t_sep)
         k_rec = int(np.flatnonzero((r.t > t_sep) & (f > 0.0))[0])               # first node with force again
         assert f[k_rec - 1] == 0.0 and r.t[k_rec - 1] - 1e-12 <= t_rec <= r.t[k_rec] + 1e-12, (dt, t_rec)
+
+
+def newton_residual(r):
+    """max over the nodes of |a + sum f + q| / max(1, max |sum f|): the equation of motion x'' = -F - q (block
+    units), which a (the value right after a node) must satisfy with the stored forces."""
+    F = sum(r.forces.values())
+    return float(np.abs(r.a + F + r.friction).max() / max(1.0, float(np.abs(F).max())))
+
+
+@pytest.mark.parametrize("kv", [False, True], ids=["zener", "kelvin-voigt"])
+def test_pt2_acceleration_at_the_recontact_node_obeys_the_equation_of_motion(kv):
+    """A Kelvin-Voigt rod's force jumps at re-contact (0 -> eps (y + tau_x v), the reference's value): the
+    node carries the force after the jump and the acceleration of that force, not the one of the trial step."""
+    rods = [dict(FRONT, tau_f=0.0) if kv else FRONT, BACK]
+    ref = _kv_reference() if kv else None
+    for dt in (1e-3, 7e-4, 5e-4):
+        r = fc.simulate(model_of(rods), scheme="pt2", dt=dt, t_end=T_END)
+        assert r.events_of("recontact", "r0")
+        assert newton_residual(r) < 1e-12, (dt, newton_residual(r))
+        if kv:
+            # the force right after the jump: eps (y + tau_x v) of the reference at its re-contact, to the
+            # scheme's error (the re-contact time itself is off by ~25 dt^2)
+            k = int(np.argmin(np.abs(r.t - r.event_time("recontact", "r0"))))
+            t_rec = ref.first("recontact", 0)
+            f_ref = float(ref.state(np.array([t_rec + 1e-12]))[2][0][0])
+            assert f_ref > 0.02 and abs(r.forces["r0"][k] - f_ref) < 100 * dt ** 2, (dt, r.forces["r0"][k], f_ref)
