@@ -173,3 +173,20 @@ def test_no_force_ringing_for_alpha_near_one_and_unresolvable_layers(alpha, tau_
     r = fc.simulate(one_rod(alpha, tau_x=20.0, tau_f=tau_f, eps=1.0, t_end=0.06), dt=1e-4)
     assert [e.kind.value for e in r.events] == ["contact"] and r.invariants.ok
     assert np.max(np.abs(CubicHermiteSpline(r.t, r.x, r.v)(tt) - ref)) < 1e-8
+
+
+# measured max force errors over (0, 10 ms] at dt = 1e-3 (graded from theta t_r): 1.06e-4, 7.19e-4, 1.07e-5;
+# without the grading (t_r taken as tau_f, so theta t_r > dt) they were 7.4e-4, 7.6e-3, 1.4e-4
+@pytest.mark.parametrize("alpha,tau_f,bound", [(0.5, 0.05, 3e-4), (0.7, 0.01, 2e-3), (0.2, 0.1, 3e-5)])
+def test_contact_layer_force_against_laplace(alpha, tau_f, bound):
+    """The force in the layer after contact, t_r = tau_f^(1/alpha) around or below dt: the graded steps
+    start from theta t_r, so the force there is as accurate as the mechanics (nodes compared with Laplace)."""
+    from references.laplace import one_rod_force_laplace
+
+    dt = 1e-3
+    r = fc.simulate(one_rod(alpha, tau_f=tau_f, t_end=0.05), dt=dt)
+    k = (r.t > 0.0) & (r.t <= 0.01)
+    ref = np.array([float(one_rod_force_laplace(t, alpha, 2.0, 2.0, tau_f)) for t in r.t[k]])
+    err = float(np.abs(r.forces["r0"][k] - ref).max())
+    assert err < bound, (err, bound)
+    assert k.sum() > 12   # graded nodes beyond the 10 nominal ones
