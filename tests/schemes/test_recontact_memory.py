@@ -137,3 +137,25 @@ def test_pt2_acceleration_at_the_recontact_node_obeys_the_equation_of_motion(kv)
             t_rec = ref.first("recontact", 0)
             f_ref = float(ref.state(np.array([t_rec + 1e-12]))[2][0][0])
             assert f_ref > 0.02 and abs(r.forces["r0"][k] - f_ref) < 100 * dt ** 2, (dt, r.forces["r0"][k], f_ref)
+
+
+def test_pt2_fractional_recontact_keeps_the_memory_against_gl():
+    """A fractional rod (alpha = 0.99: the only exact references here are for alpha = 1) that separates and
+    re-contacts: pt2 against gl, an independent discretisation (Grunwald-Letnikov, its own kernel, first
+    order), Richardson-extrapolated from dt = 1.25e-4 and 6.25e-5. A rod whose history restarted at the
+    re-contact pushes with the wrong force: measured, that separates the block instead of capturing it and
+    moves x(0.35) by 8e-3. Measured agreement: x(0.35) 5.6e-7, re-contact 3.9e-5, capture 6.4e-6."""
+    m = fc.Model(rods=(fc.Rod("r0", 0.99, 3.0, 0.0099, 1.0, gap=0.0), fc.Rod("r1", 1.0, 4.0, 0.07, 2.5, gap=0.02)),
+                 friction=fc.Friction(mu=MU, active="after-approach"))
+    p = fc.simulate(m, scheme="pt2", dt=1e-3, t_end=0.6)
+    g1, g2 = (fc.simulate(m, scheme="gl", dt=dt, t_end=0.6) for dt in (1.25e-4, 6.25e-5))
+    assert p.script is g1.script is g2.script is fc.Script.CAPTURE_REBOUND_ALL
+    assert p.events_of("recontact", "r0")
+
+    def extrapolated(get):
+        return 2.0 * get(g2) - get(g1)
+
+    x_ref = extrapolated(lambda r: float(np.interp(0.35, r.t, r.x)))
+    assert abs(float(np.interp(0.35, p.t, p.x)) - x_ref) < 5e-6
+    assert abs(p.event_time("recontact", "r0") - extrapolated(lambda r: r.event_time("recontact", "r0"))) < 2e-4
+    assert abs(p.event_time("capture") - extrapolated(lambda r: r.event_time("capture"))) < 1e-4
