@@ -95,7 +95,7 @@ def test_threshold_scan(name):
         r = fc.simulate(model.with_values({"friction.mu": mu}), dt=1e-4, t_end=1.0)
         assert r.invariants.ok, (d, r.invariants.violations)
         assert np.all(np.diff(r.energy.friction) >= -1e-15), d
-        assert r.energy.friction[-1] >= 0.0
+        assert r.energy.friction[-1] >= -1e-15   # the rounding the increments above are allowed
         if classical:
             ref = reference_solution(rods, mu, "after-approach", 1.0, method="Radau", rtol=1e-11, atol=1e-13)
             assert r.script.value == reference_script(ref), (d, r.events, ref.events)
