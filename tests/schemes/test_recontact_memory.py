@@ -143,3 +143,51 @@ def test_pt2_kelvin_voigt_recontact_error_constant_is_steady_in_dt():
     table = "\n".join(f"{dt:10.3g} {a:8.3f} {b:8.2f}" for dt, a, b in zip(STEADY_STEPS, cx, cv))
     assert np.all(cx <= 2.0 * np.median(cx)) and np.all(cx >= 0.5 * np.median(cx)), table
     assert np.all(cv <= 1.5 * np.median(cv)) and np.all(cv >= cv.max() / 1.5), table
+
+
+def newton_residual(r):
+    """max over the nodes of |a + sum f + q| / max(1, max |sum f|): the equation of motion x'' = -F - q (block
+    units), which a (the value right after a node) must satisfy with the stored forces."""
+    F = sum(r.forces.values())
+    return float(np.abs(r.a + F + r.friction).max() / max(1.0, float(np.abs(F).max())))
+
+
+@pytest.mark.parametrize("kv", [False, True], ids=["zener", "kelvin-voigt"])
+def test_pt2_acceleration_at_the_recontact_node_obeys_the_equation_of_motion(kv):
+    """A Kelvin-Voigt rod's force jumps at re-contact (0 -> eps (y + tau_x v), the reference's value): the
+    node carries the force after the jump and the acceleration of that force, not the one of the trial step."""
+    rods = [dict(FRONT, tau_f=0.0) if kv else FRONT, BACK]
+    ref = _kv_reference() if kv else None
+    for dt in (1e-3, 7e-4, 5e-4):
+        r = fc.simulate(model_of(rods), scheme="pt2", dt=dt, t_end=T_END)
+        assert r.events_of("recontact", "r0")
+        assert newton_residual(r) < 1e-12, (dt, newton_residual(r))
+        if kv:
+            # the force right after the jump: eps (y + tau_x v) of the reference at its re-contact, to the
+            # scheme's error (the re-contact time itself is off by ~25 dt^2)
+            k = int(np.argmin(np.abs(r.t - r.event_time("recontact", "r0"))))
+            t_rec = ref.first("recontact", 0)
+            f_ref = float(ref.state(np.array([t_rec + 1e-12]))[2][0][0])
+            assert f_ref > 0.02 and abs(r.forces["r0"][k] - f_ref) < 100 * dt ** 2, (dt, r.forces["r0"][k], f_ref)
+
+
+def test_pt2_fractional_recontact_keeps_the_memory_against_gl():
+    """A fractional rod (alpha = 0.99: the only exact references here are for alpha = 1) that separates and
+    re-contacts: pt2 against gl, an independent discretisation (Grunwald-Letnikov, its own kernel, first
+    order), Richardson-extrapolated from dt = 1.25e-4 and 6.25e-5. A rod whose history restarted at the
+    re-contact pushes with the wrong force: measured, that separates the block instead of capturing it and
+    moves x(0.35) by 8e-3. Measured agreement: x(0.35) 5.6e-7, re-contact 3.9e-5, capture 6.4e-6."""
+    m = fc.Model(rods=(fc.Rod("r0", 0.99, 3.0, 0.0099, 1.0, gap=0.0), fc.Rod("r1", 1.0, 4.0, 0.07, 2.5, gap=0.02)),
+                 friction=fc.Friction(mu=MU, active="after-approach"))
+    p = fc.simulate(m, scheme="pt2", dt=1e-3, t_end=0.6)
+    g1, g2 = (fc.simulate(m, scheme="gl", dt=dt, t_end=0.6) for dt in (1.25e-4, 6.25e-5))
+    assert p.script is g1.script is g2.script is fc.Script.CAPTURE_REBOUND_ALL
+    assert p.events_of("recontact", "r0")
+
+    def extrapolated(get):
+        return 2.0 * get(g2) - get(g1)
+
+    x_ref = extrapolated(lambda r: float(np.interp(0.35, r.t, r.x)))
+    assert abs(float(np.interp(0.35, p.t, p.x)) - x_ref) < 5e-6
+    assert abs(p.event_time("recontact", "r0") - extrapolated(lambda r: r.event_time("recontact", "r0"))) < 2e-4
+    assert abs(p.event_time("capture") - extrapolated(lambda r: r.event_time("capture"))) < 1e-4
