@@ -70,17 +70,11 @@ def run(args: argparse.Namespace) -> int:
     from ..units import SIUnits
     from ._output import (announce_compilation, check_out_dir, check_seed, csv_bytes, figure_bytes, json_bytes,
                           positive_int, write_outputs, wrote)
-    from .pulse import _cfc, read_args_pulse
+    from .pulse import pulse_options, read_args_pulse
 
     out = check_out_dir(args.out, OUTPUTS, "compare-models")
     check_seed(args.seed)
-    cfc = _cfc(args.cfc)
-    v0 = None if args.v0 is None else check_finite("--v0", args.v0)
-    mass = None if args.mass is None else check_finite("--mass", args.mass)
-    if v0 is not None and v0 <= 0:
-        raise InputError("--v0", f"must be > 0, got {v0:g}")
-    if mass is not None and mass <= 0:
-        raise InputError("--mass", f"must be > 0, got {mass:g}")
+    cfc, v0, mass = pulse_options(args)
     positive_int("--starts", args.starts)
     spacing = check_finite("--spacing-ms", args.spacing_ms)
     if spacing <= 0:

@@ -34,6 +34,21 @@ def add_pulse_options(g, *, v0_help: str, mass_help: str) -> None:
                    "accel_g, accel_m_s2, velocity_m_s, displacement_m")
 
 
+def pulse_options(args: argparse.Namespace) -> tuple:
+    """The checked ``--cfc``, ``--v0`` and ``--mass`` of a command that processes a pulse: (cfc, v0, mass)."""
+    from ..errors import InputError
+    from ..rheology import check_finite
+
+    cfc = _cfc(args.cfc)
+    v0 = None if args.v0 is None else check_finite("--v0", args.v0)
+    mass = None if args.mass is None else check_finite("--mass", args.mass)
+    if v0 is not None and v0 <= 0:
+        raise InputError("--v0", f"must be > 0, got {v0:g}")
+    if mass is not None and mass <= 0:
+        raise InputError("--mass", f"must be > 0, got {mass:g}")
+    return cfc, v0, mass
+
+
 def read_args_pulse(args: argparse.Namespace, path: str):
     """Read the pulse a command's arguments name (every reading rule checked here)."""
     from ..pulse.readers import read_pulse
@@ -86,7 +101,6 @@ def processing_info(pulse, processed, metrics, mass_given: bool) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Read, process, compute, then write every output at once (bad input leaves no directory)."""
-    from ..errors import InputError
     from ..pulse.figures import force_crush_figure, pulse_figure
     from ..pulse.metrics import metrics_of
     from ..pulse.processing import process
@@ -94,13 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from ._output import check_out_dir, figure_bytes, json_bytes, write_outputs, wrote
 
     out = check_out_dir(args.out, OUTPUTS, "pulse")
-    cfc = _cfc(args.cfc)
-    v0 = None if args.v0 is None else check_finite("--v0", args.v0)
-    mass = None if args.mass is None else check_finite("--mass", args.mass)
-    if v0 is not None and v0 <= 0:
-        raise InputError("--v0", f"must be > 0, got {v0:g}")
-    if mass is not None and mass <= 0:
-        raise InputError("--mass", f"must be > 0, got {mass:g}")
+    cfc, v0, mass = pulse_options(args)
     t0 = None if args.t0 is None else check_finite("--t0", args.t0)
     pulse = read_args_pulse(args, args.file)
     processed = process(pulse, cfc=cfc, v0=v0, t0=t0)
