@@ -44,12 +44,17 @@ def reproduce(**kwargs) -> Reproduction:
 
 # -- figures in the paper's layout ----------------------------------------------------------------------
 def _plt():
-    import matplotlib
+    """A stand-in for pyplot's ``subplots`` that builds a plain :class:`~matplotlib.figure.Figure`: no
+    backend is switched and no global figure state is kept (the figures are only saved)."""
+    from types import SimpleNamespace
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
-    return plt
+    def subplots(*args, figsize=None, constrained_layout=False, **kwargs):
+        fig = Figure(figsize=figsize, layout="constrained" if constrained_layout else None)
+        return fig, fig.subplots(*args, **kwargs)
+
+    return SimpleNamespace(subplots=subplots)
 
 
 def _curve(model: Model, t_max: float, scheme: str, dt: float):
