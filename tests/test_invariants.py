@@ -20,6 +20,7 @@ from fraccrash.model import Friction, Model, Rod, Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from references.hybrid_ode import reference_solution  # noqa: E402
+from references.scripts import reference_script  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ONE_ROD = dict(eps=5.0, tau_x=2.0, tau_f=0.2, gap=0.0)
@@ -31,34 +32,12 @@ def one_rod(mu: float, mode: str = "after-approach") -> Model:
                  simulation=Simulation(t_end=1.0, dt=1e-4))
 
 
-def reference_script(ref) -> str:
-    """The impact script of a hybrid reference solution (classified here, independently of fraccrash)."""
-    engaged, contact, t_ae = set(), set(), None
-    for e in ref.events:
-        if e.kind == "contact":
-            engaged.add(e.rod)
-            contact.add(e.rod)
-        elif e.kind == "recontact":
-            contact.add(e.rod)
-        elif e.kind == "separation":
-            contact.discard(e.rod)
-            if t_ae is not None and not contact:
-                return "separation"
-        elif e.kind == "approach-end":
-            t_ae = e.t
-        elif e.kind == "capture":
-            if e.t <= t_ae:
-                return "capture-approach"
-            return "capture-rebound-all" if contact == engaged else "capture-rebound-partial"
-    return "unfinished"
-
-
 def test_reference_threshold_and_script():
     ref = reference_solution([ONE_ROD], 0.0, "after-approach", 0.5)
     t2 = ref.first("approach-end")
     assert float(np.sum(ref.f_at(t2))) == pytest.approx(F_T2, rel=1e-10)
     ref = reference_solution([ONE_ROD], F_T2 * (1 - 1e-5), "after-approach", 1.0)
-    assert reference_script(ref) == "capture-rebound-all"
+    assert reference_script(ref.events)[0] == "capture-rebound-all"
     assert ref.x[-1] == pytest.approx(0.16397449342545062, abs=1e-10)
 
 
@@ -98,7 +77,7 @@ def test_threshold_scan(name):
         assert r.energy.friction[-1] >= -1e-15   # the rounding the increments above are allowed
         if classical:
             ref = reference_solution(rods, mu, "after-approach", 1.0, method="Radau", rtol=1e-11, atol=1e-13)
-            assert r.script.value == reference_script(ref), (d, r.events, ref.events)
+            assert r.script.value == reference_script(ref.events)[0], (d, r.events, ref.events)
         else:
             assert r.script is fc.Script.CAPTURE_REBOUND_ALL, (d, r.events)
 

@@ -114,33 +114,12 @@ def test_one_rod_without_friction_separates_as_the_closed_form_says():
         assert -1 < row["v_final"] < 0 and row["v_final"] == pytest.approx(v_sep, abs=1e-6)
 
 
-def _reference_script(events) -> str:
-    """The script of section 2.2 from the independent hybrid-ODE solver's event list."""
-    engaged, contact, t_ae = set(), set(), None
-    for e in events:
-        if e.kind == "contact":
-            engaged.add(e.rod)
-            contact.add(e.rod)
-        elif e.kind == "recontact":
-            contact.add(e.rod)
-        elif e.kind == "separation":
-            contact.discard(e.rod)
-            if not contact:
-                return "separation"
-        elif e.kind == "approach-end":
-            t_ae = e.t
-        elif e.kind == "capture":
-            if e.t == t_ae:
-                return "capture-approach"
-            return "capture-rebound-all" if contact == engaged else "capture-rebound-partial"
-    return "unfinished"
-
-
 def test_all_four_scripts_of_a_classical_two_rod_atlas_match_an_independent_solver(tmp_path):
     # Standard Zener rods (alpha = 1) have a piecewise-smooth ODE model, solved independently (scipy event
     # location, tests/references/hybrid_ode.py). Over mu this model goes through all four scripts; the points are
     # >= 0.05 in mu from the reference solver's script boundaries (0.10-0.15, 0.45-0.50, 0.90-0.95).
     from references.hybrid_ode import reference_solution
+    from references.scripts import reference_script
 
     rods = [dict(name="long", alpha=1.0, eps=1.0, tau_x=1.0, tau_f=0.1, gap=0.0),
             dict(name="short", alpha=1.0, eps=2.0, tau_x=1.0, tau_f=0.05, engage_time=0.5)]
@@ -158,7 +137,7 @@ def test_all_four_scripts_of_a_classical_two_rod_atlas_match_an_independent_solv
         ref = reference_solution([{k: v for k, v in r.items() if k != "name"} for r in rods], mu,
                                  "after-approach", 20.0, t_eval=np.array([0.0]))
         scripts.append(row["script"])
-        assert row["script"] == _reference_script(ref.events), mu
+        assert row["script"] == reference_script(ref.events)[0], mu
         assert float(row["t_contact_short"]) == pytest.approx(0.5)
         # measured (pt2, dt = 1e-3): approach end 2.2e-7, impact end <= 2.4e-6
         assert float(row["t_approach_end"]) == pytest.approx(ref.first("approach-end"), abs=7e-7)

@@ -9,6 +9,7 @@ reproducible; the draw is not tuned to any case the other tests contain.
 import numpy as np
 import pytest
 from references.hybrid_ode import reference_solution
+from references.scripts import reference_script
 
 import fraccrash as fc
 
@@ -39,34 +40,12 @@ def draw(seed):
     return rods, mu, mode
 
 
-def script_of(events):
-    """Section 2.2's script from the reference's event list (an independent reading)."""
-    engaged, contact, t_ae = set(), set(), None
-    for e in events:
-        if e.kind == "contact":
-            engaged.add(e.rod)
-            contact.add(e.rod)
-        elif e.kind == "recontact":
-            contact.add(e.rod)
-        elif e.kind == "separation":
-            contact.discard(e.rod)
-            if not contact and t_ae is not None:
-                return "separation", e.t
-        elif e.kind == "approach-end":
-            t_ae = e.t
-        elif e.kind == "capture":
-            if e.t == t_ae:
-                return "capture-approach", e.t
-            return ("capture-rebound-all" if contact == engaged else "capture-rebound-partial"), e.t
-    return "unfinished", None
-
-
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_alpha_one_model_meets_the_exact_solution(seed):
     rods, mu, mode = draw(seed)
     t_end = 1.5
     ref = reference_solution(rods, mu, mode, t_end)
-    script, t_stop = script_of(ref.events)
+    script, t_stop = reference_script(ref.events)
     model = fc.Model(rods=tuple(fc.Rod(f"r{i}", 1.0, r["tau_x"], r["tau_f"], r["eps"], gap=r.get("gap"),
                                        engage_time=r.get("engage_time")) for i, r in enumerate(rods)),
                      friction=fc.Friction(mu=mu, active=mode))
