@@ -8,7 +8,8 @@ fixes (see :mod:`fraccrash.schemes.paper`):
   good; friction from the step after the approach ends (eq. 36 is used for n >= n2 + 1).
 * ``paper=False`` (``gl``): contact, separation, approach end and capture located inside the step by
   linear interpolation; each rod's memory and source term start at its own contact instant t_c; a
-  separated rod relaxes under its own law and re-engages; friction from the end of the approach.
+  separated rod relaxes under its own law and re-engages; friction from the end of the approach; rods
+  may carry a plastic slider (below).
 
 Per rod, with eta = y - v_c (t - t_c) and the analytic derivative of the linear part, eq. (8) at t_n is
 f_n = A y_n + B_n with A = eps (1 + tau_x h^-a) / (1 + tau_f h^-a). Contact is the complementarity
@@ -16,6 +17,14 @@ problem f_n >= 0, y_n >= x_n - g, f_n (y_n - x_n + g) = 0, whose solution is f_n
 (eq. 26 for the front rod, eq. 32 for a rod engaged later). Motion, eqs. (23)2, (26)2, (32)2, (36): the
 central difference v_{n+1/2} = v_{n-1/2} - h (F_n + q_n), with the Coulomb law (14) taken implicitly:
 the block sticks in the step when |v_{n-1/2} - h F_n| <= h mu.
+
+Plastic slider (``gl`` only; f_y = inf: none): the rod's compression is y = y_ve + p and eq. (8) acts on
+the viscoelastic part y_ve (its history z is that of y_ve). At t_n the locked trial
+f_tr = A (x_n - g - p_{n-1}) + B_n is compared with fY = f_y + H p_{n-1}; above it the slider slips by
+dp = (f_tr - fY) / (A + H) (the return map of the complementarity dp >= 0, f <= f_y + H p,
+dp (f - f_y - H p) = 0 at t_n), so f_n = fY + H dp and y_ve = x_n - g - p_n. Yield (the yield function
+phi = f_tr - fY turning positive) and yield-end (phi falling back to <= 0 while it slipped, or the rod
+separating) are located inside the step by linear interpolation of phi, like the other events.
 """
 
 from __future__ import annotations
@@ -26,9 +35,9 @@ import numpy as np
 
 from .._jit import njit
 from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_RECONTACT,  # noqa: F401
-                     EV_SEPARATION, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER, PH_APPROACH, PH_CAPTURE,
-                     PH_FREE, PH_REBOUND, PH_SEPARATED, ST_CAPTURE, ST_EVENT_OVERFLOW, ST_SEPARATION,
-                     ST_T_END)
+                     EV_SEPARATION, EV_YIELD, EV_YIELD_END, FR_ALWAYS, FR_AFTER_APPROACH, FR_NEVER,
+                     PH_APPROACH, PH_CAPTURE, PH_FREE, PH_REBOUND, PH_SEPARATED, ST_CAPTURE, ST_EVENT_OVERFLOW,
+                     ST_SEPARATION, ST_T_END)
 from ._codes import phase_code
 from ._codes import record_event as _record
 from ..fractional.weights import gl_weights_into, history_sum
@@ -53,6 +62,20 @@ def _record_ordered(ev_t, ev_kind, ev_rod, count, t, kind, rod, last):
 
 
 @njit
+def _slip_end_time(t, h, phi, prev_phi):
+    """The time a slipping slider locks, found at node t (the first node where it is locked).
+
+    While it slips f_{n-1} = f_y + H p_{n-1}, so the yield function phi_n = f_tr,n - f_{n-1} is the locked
+    force increment over the step, h times the locked force rate at the step's midpoint: its sign change
+    (prev_phi > 0 >= phi) is interpolated between the midpoints t - 3h/2 and t - h/2 (interpolating at the
+    nodes put the event ~0.5 h late; clamping it to the step made its error erratic in h).
+    """
+    if not phi < prev_phi:
+        return t
+    return t - 0.5 * h - h * phi / (phi - prev_phi)
+
+
+@njit
 def _coulomb(vstar, h, mu, on):
     """Implicit set-valued friction (14): returns (v_{n+1/2}, q_n, stuck)."""
     if not on:
@@ -65,12 +88,13 @@ def _coulomb(vstar, h, mu, on):
 
 @njit
 def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_mode, paper,
-           x, v, a, f, q, phase, ev_t, ev_kind, ev_rod):
+           x, v, a, f, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl):
     """Integrate from t = 0 to t = nsteps*h or the end of the impact.
 
-    Arrays x, v, a, q, phase have nsteps + 2 entries, f is (rods, nsteps + 2); they are filled up to the
-    returned last index. ``gap``/``engage_time`` hold NaN where unused. Returns (last index, number of
-    events, status code).
+    Arrays x, v, a, q, phase have nsteps + 2 entries, f and pl are (rods, nsteps + 2); they are filled up to
+    the returned last index. ``gap``/``engage_time`` hold NaN where unused. ``fy``, ``hard``: each rod's
+    slider (f_y = inf: none; ``paper`` ignores them); ``pl`` receives the plastic sets. Returns (last index,
+    number of events, status code).
     """
     R = alpha.size
     W = np.empty((R, nsteps + 2))
@@ -99,6 +123,14 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
     gref = np.zeros(R)
     prev_trial = np.zeros(R)
     last_ev = np.full(R + 1, -np.inf)       # last event time per rod, and of all (index R)
+    has_sl = np.zeros(R, dtype=np.bool_)     # plastic slider (gl only)
+    any_sl = False
+    for i in range(R):
+        has_sl[i] = (not paper) and fy[i] < math.inf
+        any_sl = any_sl or has_sl[i]
+    p = np.zeros(R)                          # plastic set p_n
+    slipping = np.zeros(R, dtype=np.bool_)   # the slider slipped at the last step
+    prev_phi = np.zeros(R)                   # yield function f_tr - fY at the last step
 
     nev = 0
     x[0] = 0.0
@@ -149,6 +181,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 engaged[i] = True
                 contact[i] = True
                 ever_contact = True
+                prev_phi[i] = -fy[i]              # f = 0 at contact
                 start[i] = n
                 t_contact = tc[i]
                 if later:
@@ -180,7 +213,10 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 src = vci * dtc ** (1.0 - alpha[i]) * rg2[i]
             H = history_sum(W[i], z[i], start[i], n)
             B = (eps[i] * tau_x[i] * (src - hma[i] * vci * dtc) + hma[i] * H) / den[i]
-            trial = A[i] * (xn - gref[i]) + B
+            y0 = xn - gref[i]                 # locked: y_ve = y - p_{n-1}
+            if has_sl[i]:
+                y0 -= p[i]
+            trial = A[i] * y0 + B
             if paper:
                 if trial < 0.0 and loaded[i]:
                     gone[i] = True
@@ -191,7 +227,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
                 y = xn - gref[i]
             elif trial >= 0.0:
                 fi = trial
-                y = xn - gref[i]
+                y = y0
                 if not contact[i]:
                     contact[i] = True
                     te = t - h * trial / (trial - prev_trial[i]) if trial > prev_trial[i] else t
@@ -199,16 +235,43 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
             else:
                 fi = 0.0
                 y = -B / A[i]
+                if slipping[i]:
+                    # unloaded to separation within one step: the slip ends first (phi falls through 0
+                    # before the trial does)
+                    slipping[i] = False
+                    te = _slip_end_time(t, h, trial - fy[i] - hard[i] * p[i], prev_phi[i])
+                    nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_YIELD_END, i, last_ev)
                 if contact[i]:
                     contact[i] = False
                     te = t - h * trial / (trial - prev_trial[i]) if trial < prev_trial[i] else t
                     nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_SEPARATION, i, last_ev)
+            if has_sl[i]:
+                fY = fy[i] + hard[i] * p[i]
+                phi = trial - fY
+                if phi > 0.0:
+                    # the slider slips: the return map dp = phi / (A + H), f = fY + H dp
+                    dp = phi / (A[i] + hard[i])
+                    if not slipping[i]:
+                        slipping[i] = True
+                        te = t - h * phi / (phi - prev_phi[i]) if phi > prev_phi[i] else t
+                        nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_YIELD, i, last_ev)
+                    p[i] += dp
+                    fi = fY + hard[i] * dp
+                    y = y0 - dp
+                elif slipping[i]:
+                    slipping[i] = False
+                    te = _slip_end_time(t, h, phi, prev_phi[i])
+                    nev = _record_ordered(ev_t, ev_kind, ev_rod, nev, te, EV_YIELD_END, i, last_ev)
+                prev_phi[i] = phi
             prev_trial[i] = trial
             if fi > 0.0:
                 loaded[i] = True
             f[i, n] = fi
             F += fi
             z[i, n] = eps[i] * tau_x[i] * (y - vci * dtc) - tau_f[i] * fi
+        if any_sl:
+            for i in range(R):
+                pl[i, n] = p[i]
         # -- motion with friction ---------------------------------------------------------------------
         vstar = vm - h * F
         fric_on = activated and (not paper or friction_mode == FR_ALWAYS or n > n2)
