@@ -69,7 +69,7 @@ BAD = [
     ("hardening = 2.0", "hardening = nan", "long.hardening: must be finite"),
     ("yield_force = 2.0\n", "hardening = 2.0\n", "short.hardening: needs yield_force"),
     ("yield_force = 1.5", "yeild_force = 1.5", "long.yeild_force: unknown key"),
-    ("dt = 1e-3", "dt = 1e-3\nscheme = \"gl\"", "long.yield_force: scheme 'gl' has no plastic slider"),
+    ("dt = 1e-3", "dt = 1e-3\nscheme = \"paper\"", "long.yield_force: scheme 'paper' has no plastic slider"),
 ]
 
 
@@ -124,12 +124,13 @@ def test_dump_round_trip_and_dotted_names(tmp_path):
     assert plain.with_values({"a.yield_force": 2.0}).rod("a").has_slider
 
 
-def test_atlas_varies_a_yield_force_and_refuses_gl():
+def test_atlas_varies_a_yield_force_and_refuses_paper():
     plain = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0),), simulation=Simulation(1.0, 1e-3))
     spec = make_spec(plain, ["a.yield_force=1:2:3"])
     assert spec.axes[0].name == "a.yield_force"
-    with pytest.raises(InputError, match="--scheme.*plastic slider"):
-        make_spec(plain, ["a.yield_force=1:2:3"], scheme="gl")
+    assert make_spec(plain, ["a.yield_force=1:2:3"], scheme="gl").axes[0].name == "a.yield_force"
+    with pytest.raises(InputError, match="--scheme.*'paper' has no plastic slider"):
+        make_spec(plain, ["a.yield_force=1:2:3"], scheme="paper")
 
 
 def test_fit_recovers_a_yield_force():

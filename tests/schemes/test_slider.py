@@ -4,8 +4,9 @@
   event functions) for one and two rods, with and without friction: observed order of x and of the
   yield / yield-end times (log-log slope fits), energy and plastic work;
 * the closed forms of the issue for a very stiff rod (eps -> infinity, checked to converge like 1/eps);
-* f_y -> infinity (1e300) gives today's rods bit for bit within the same code;
-* gl and paper refuse a model with a slider before any work.
+* f_y -> infinity (1e300) gives today's rods bit for bit within the same code (pt2 and gl);
+* paper (the printed algorithm, which has no slider) refuses a model with a slider before any work.
+Scheme gl's slider: tests/schemes/test_gl_slider.py.
 """
 
 from __future__ import annotations
@@ -113,15 +114,16 @@ MODELS_NO_SLIDER = {
 }
 
 
+@pytest.mark.parametrize("scheme", ["pt2", "gl"])
 @pytest.mark.parametrize("name", sorted(MODELS_NO_SLIDER))
-def test_infinite_yield_force_is_today_bit_for_bit(name):
+def test_infinite_yield_force_is_today_bit_for_bit(name, scheme):
     import dataclasses
 
     rods = MODELS_NO_SLIDER[name]
     base = Model(rods=rods, friction=Friction(0.8, "after-approach"), simulation=Simulation(0.151, 2e-4))
     huge = dataclasses.replace(base, rods=tuple(dataclasses.replace(r, yield_force=1e300, hardening=0.0)
                                                 for r in rods))
-    a, b = simulate(base), simulate(huge)
+    a, b = simulate(base, scheme=scheme), simulate(huge, scheme=scheme)
     for key in ("t", "x", "v", "a", "friction"):
         assert np.array_equal(getattr(a, key), getattr(b, key)), key
     for r in rods:
@@ -151,11 +153,10 @@ def test_random_sliders_against_reference(seed):
     assert kinds == [k for _, k, _ in ref.events if k in ("yield", "yield-end")]
 
 
-@pytest.mark.parametrize("scheme", ["gl", "paper"])
-def test_gl_and_paper_refuse_a_slider(scheme):
+def test_paper_refuses_a_slider():
     model = Model(rods=ONE, simulation=Simulation(1.0, 1e-3))
-    with pytest.raises(InputError, match=r"a\.yield_force.*pt2"):
-        simulate(model, scheme=scheme)
+    with pytest.raises(InputError, match=r"a\.yield_force: scheme 'paper' has no plastic slider.*pt2"):
+        simulate(model, scheme="paper")
 
 
 FRACTIONAL = {
