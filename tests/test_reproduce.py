@@ -67,22 +67,26 @@ def test_comparison_nests_laws_and_protocols(rep):
     best_one = min(r["sse"] for r in rep.comparison if r["rods"] == 1)
     assert best_one > 5 * worst_two
     plausible = [r for r in rep.comparison if "mu <= 1" in r["fit"]]
-    assert len(plausible) == 4 and all(r["mu"] <= 1.0 for r in plausible)
+    assert len(plausible) == 5 and all(r["mu"] <= 1.0 for r in plausible)
 
 
-def test_slider_rows_of_issue_11(rep):
-    """The classical stage 2 with and without sliders at mu free / <= 1 / = 0: the rows exist, respect their
-    friction, and a slider row reports the permanent crush of its front rod (>= 0)."""
+@pytest.mark.parametrize("law,k_mu0", [("standard Zener", 4), ("fractional Zener", 6)])
+def test_slider_rows_of_issue_11(rep, law, k_mu0):
+    """The classical and the fractional stage 2 with and without sliders at mu free / <= 1 / = 0: the rows
+    exist, respect their friction, and a slider row reports the permanent crush of its front rod (>= 0)."""
     rows = {(r["fit"], r["sliders"]): r for r in rep.comparison if r["rods"] == 2
-            and r["model"].startswith("standard Zener") and r["fit"].startswith("staged refit")}
+            and r["model"].startswith(law) and r["fit"].startswith("staged refit")}
     for cond in ("mu <= 1", "mu = 0"):
         assert (f"staged refit, {cond}", False) in rows
     for cond in ("mu free", "mu <= 1", "mu = 0"):
         r = rows[(f"staged refit, {cond}", True)]
         assert r["permanent_crush"] >= 0.0
         assert (r["mu"] <= 1.0) if cond == "mu <= 1" else (r["mu"] == 0.0 if cond == "mu = 0" else True)
-    assert rows[("staged refit, mu = 0", False)]["mu"] == 0.0 and rows[("staged refit, mu = 0", False)]["k"] == 4
-    assert "Rods that yield" in report_markdown(rep)
+        plain = rows[("staged refit" if cond == "mu free" else f"staged refit, {cond}", False)]
+        assert r["k"] == plain["k"] + 2   # the two yield forces
+    assert rows[("staged refit, mu = 0", False)]["mu"] == 0.0 and rows[("staged refit, mu = 0", False)]["k"] == k_mu0
+    report = report_markdown(rep)
+    assert "Rods that yield" in report and "Fractional staged protocol" in report
 
 
 def test_the_papers_figures_with_its_algorithm():

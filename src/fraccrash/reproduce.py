@@ -24,7 +24,8 @@ Two more rows refit the fractional two-rod model with a friction tyre-road conta
 Rods that yield (issue 11): the classical staged protocol's second stage is refitted with a perfectly plastic
 slider on each rod (``long.yield_force`` and ``short.yield_force`` free, H = 0) with mu free, mu <= 1 and
 mu = 0, beside the same stage without sliders at mu <= 1 and mu = 0, so that the table says whether plausible
-friction with permanent crush fits as well as the implausible mu did.
+friction with permanent crush fits as well as the implausible mu did; the fractional staged protocol's second
+stage likewise (sliders at mu free, mu <= 1 and mu = 0, no sliders at mu = 0; mu <= 1 is the row above).
 
 Independent fits run in worker processes when ``workers > 1``; every fit is seeded and receives the same
 inputs in either case, so the answer does not depend on the number of workers.
@@ -204,6 +205,10 @@ def _plan() -> list[_Fit]:
              set_values=values, narrow=True)
         for tag, free, bounds, values in _SLIDER_VARIANTS
     ] + [
+        _Fit(f"phase1-fractional/stage2{tag}", frac, "table2", free, base="phase1-fractional", bounds=bounds,
+             set_values=values, narrow=True)
+        for tag, free, bounds, values in _FRAC_SLIDER_VARIANTS
+    ] + [
         _Fit("staged/kv-two-rod", kv_two, "table1", ("long.tau_x",)),
         _Fit("staged/kv-two-rod/stage2", kv_two, "table2", ("short.tau_x", "friction.mu"), base="staged/kv-two-rod"),
         _Fit("one-rod-fractional", one, "all", ("rod.alpha", "rod.tau_x", "rod.tau_f")),
@@ -225,6 +230,13 @@ _SLIDER_VARIANTS = (
     ("/sliders/mu=0", _SHORT_C[:2] + tuple(k for k, _ in _SLIDERS), (), _SLIDERS + (("friction.mu", 0.0),)),
 )
 """(label suffix, free parameters, bounds, values set) of the classical stage-2 variants of issue 11."""
+_FRAC_SLIDER_VARIANTS = (
+    ("/mu=0", _SHORT_F[:3], (), (("friction.mu", 0.0),)),
+    ("/sliders", _SHORT_F + tuple(k for k, _ in _SLIDERS), (), _SLIDERS),
+    ("/sliders/mu<=1", _SHORT_F + tuple(k for k, _ in _SLIDERS), _MU1, _SLIDERS + (("friction.mu", 1.0),)),
+    ("/sliders/mu=0", _SHORT_F[:3] + tuple(k for k, _ in _SLIDERS), (), _SLIDERS + (("friction.mu", 0.0),)),
+)
+"""The fractional stage-2 variants (mu <= 1 without sliders is ``phase1-fractional/stage2/mu<=1``)."""
 
 
 def _run_fit(node: _Fit, base: Model | None, extra: list[dict], scheme: str, dt: float, seed: int,
@@ -438,21 +450,25 @@ def _comparison(fits: Mapping[str, FitResult], data: Dataset, scheme: str, dt: f
     row("fractional Zener", 2, "staged refit, mu <= 1", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     r = fits["global/fractional-two-rod/mu<=1"]
     row("fractional Zener", 2, "global, mu <= 1", len(r.free), r.model, r.model.friction.mu)
-    s1 = fits["phase1-classical"]
-    for tag, _free, _b, _v in _SLIDER_VARIANTS:
-        s2 = fits["phase1-classical/stage2" + tag]
-        label = "standard Zener + sliders" if "sliders" in tag else "standard Zener"
-        cond = {"sliders": "mu free", "mu<=1": "mu <= 1", "mu=0": "mu = 0"}[tag.split("/")[-1]]
-        row(label, 2, f"staged refit, {cond}", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
+    for law, key, variants in (("standard Zener", "phase1-classical", _SLIDER_VARIANTS),
+                               ("fractional Zener", "phase1-fractional", _FRAC_SLIDER_VARIANTS)):
+        s1 = fits[key]
+        for tag, _free, _b, _v in variants:
+            s2 = fits[key + "/stage2" + tag]
+            label = law + " + sliders" if "sliders" in tag else law
+            cond = {"sliders": "mu free", "mu<=1": "mu <= 1", "mu=0": "mu = 0"}[tag.split("/")[-1]]
+            row(label, 2, f"staged refit, {cond}", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     return rows
 
 
-def slider_conclusion(comparison: tuple[dict, ...] | list[dict]) -> str:
-    """What the sliders bought on the paper's data, in one paragraph computed from the comparison rows."""
-    staged = {(r["fit"], r["sliders"]): r for r in comparison if r["model"].startswith("standard Zener")
+def slider_conclusion(comparison: tuple[dict, ...] | list[dict], law: str = "standard Zener") -> str:
+    """What the sliders bought on the paper's data, in one paragraph computed from the comparison rows of the
+    staged protocol with rods of ``law`` (``standard Zener``: the classical one, or ``fractional Zener``)."""
+    staged = {(r["fit"], r["sliders"]): r for r in comparison if r["model"].startswith(law)
               and r["rods"] == 2 and r["fit"].startswith("staged refit")}
     base = staged[("staged refit", False)]
-    parts = [f"Classical staged protocol on all 14 points: without sliders SSE {_g(base['sse'])} at mu = "
+    protocol = "Classical" if law == "standard Zener" else "Fractional"
+    parts = [f"{protocol} staged protocol on all 14 points: without sliders SSE {_g(base['sse'])} at mu = "
              f"{_g(base['mu'], 3)}, {_g(staged[('staged refit, mu <= 1', False)]['sse'])} at mu <= 1 and "
              f"{_g(staged[('staged refit, mu = 0', False)]['sse'])} at mu = 0."]
     for cond in ("mu free", "mu <= 1", "mu = 0"):
@@ -561,7 +577,8 @@ def report_markdown(rep: Reproduction) -> str:
         L.append(f"| {row['model']} | {row['rods']} | {row['fit']} | {row['k']} | {_g(row['sse'])} | "
                  f"{100 * row['nrmse']:.2f}% | {_g(row['aic'], 5)} | {_g(row['aicc'], 5)} | {_g(row['bic'], 5)} | "
                  f"{_g(row['mu'], 3)} | {_g(row.get('permanent_crush'), 4)} |")
-    L += ["", "### Rods that yield (issue 11)", "", slider_conclusion(rep.comparison)]
+    L += ["", "### Rods that yield (issue 11)", "", slider_conclusion(rep.comparison), "",
+          slider_conclusion(rep.comparison, "fractional Zener")]
     L += ["", f"Computed in {rep.elapsed_s:.1f} s.", ""]
     return "\n".join(L)
 
