@@ -65,6 +65,13 @@ SLIDER_CANDIDATES = tuple(
 free) at mu free, mu <= 1 and mu = 0, and the same rods without sliders at mu <= 1 and mu = 0:
 (name, rods, law, sliders, friction rule)."""
 
+FRACTIONAL_SLIDER_CANDIDATES = tuple(
+    (f"two rods, fractional Zener{' + sliders' if sl else ''}, {mu}", 2, "fractional-zener", sl, mu)
+    for sl, mus in ((False, ("mu = 0", "mu <= 1")), (True, ("mu = 0", "mu <= 1", "mu free"))) for mu in mus)
+"""``fractional_sliders=True``: the same for two fractional Zener rods (alpha free per rod), whose fits are
+the slowest (14 free parameters with sliders). Each also starts from the best fit done before it of a model
+it nests (see ``_nested_starts``; the tighter friction rules come first for that)."""
+
 EPS_BOUNDS = (1e-2, 1e6)
 """Bounds of every rod's dimensionless stiffness in the comparison."""
 SPACING_S = 1e-3
@@ -194,12 +201,43 @@ def comparison_data(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, spacing_
     return data.select(0.0, t_end)
 
 
+_MU_RULES = ("mu = 0", "mu <= 1", "mu free")
+"""The friction rules of the candidates, each nesting the ones before it."""
+
+
+def _nested_starts(done: dict, rods: int, slide: bool, mu: str, free: list[str], dt: float,
+                   t_end: float) -> list[dict]:
+    """Extra starting points of a :data:`FRACTIONAL_SLIDER_CANDIDATES` fit: of the fits done so far of models it
+    nests (as many rods, standard or fractional Zener rods, the same or a tighter friction rule, sliders only if
+    it has them), the best one with sliders and the best one without, so that it never ends above them. A fit
+    without sliders enters with each rod's yield force at that rod's peak force in the fit and no hardening
+    (the sliders at the edge of slipping, so the fit sees them)."""
+    from ..simulate import simulate
+
+    best: dict[bool, tuple] = {}
+    for (n, law, sl, rule), r in done.items():
+        if (n == rods and law != "kelvin-voigt" and (slide or not sl) and _MU_RULES.index(rule) <= _MU_RULES.index(mu)
+                and (sl not in best or r.sse < best[sl][0].sse)):
+            best[sl] = (r, rule)
+    starts = []
+    for sl, (r, _rule) in sorted(best.items()):
+        values = {}
+        if slide and not sl:
+            res = simulate(r.model, dt=dt, t_end=t_end)
+            for rod in r.model.rods:
+                values |= {f"{rod.name}.yield_force": max(float(np.max(res.forces[rod.name])), 1e-2),
+                           f"{rod.name}.hardening": 0.0}
+        starts.append({k: values[k] if k in values else r.model.value(k) for k in free})
+    return starts
+
+
 def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacing_s: float = SPACING_S,
                    dt_s: float = DT_S, starts: int = 8, seed: int = 0, on_fit: OnFit | None = None,
-                   sliders: bool = False) -> Comparison:
+                   sliders: bool = False, fractional_sliders: bool = False) -> Comparison:
     """Fit the six :data:`CANDIDATES` to the velocity of ``p`` (with its metrics ``m``); see the module
     docstring. ``on_fit`` reports each finished fit (the library prints nothing). ``sliders`` adds the
-    :data:`SLIDER_CANDIDATES` of issue 11 (rods that yield; ten more fits)."""
+    :data:`SLIDER_CANDIDATES` of issue 11 (rods that yield; ten more fits), ``fractional_sliders`` the
+    :data:`FRACTIONAL_SLIDER_CANDIDATES` (five more)."""
     from ..identify import fit
 
     if not (math.isfinite(dt_s) and dt_s > 0):
@@ -215,13 +253,18 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
     f_mean = 0.5 * units.length / m.max_crush_m   # v0^2 / (2 C_max), in units of m g
     plan = [(name, rods, law, False, "mu free") for name, rods, law in CANDIDATES]
     plan += list(SLIDER_CANDIDATES) if sliders else []
+    plan += list(FRACTIONAL_SLIDER_CANDIDATES) if fractional_sliders else []
     fits = []
+    done: dict[tuple, object] = {}
     for i, (name, rods, law, slide, mu) in enumerate(plan, start=1):
         model, free = _start(rods, law, eps0, t_engage, t_last, dt)
         model, free, extra = _slider_start(model, free, rods, slide, mu, f_mean, eps0)
         bounds = {f"r{j}.eps": EPS_BOUNDS for j in range(1, rods + 1)} | extra
+        nested = (_nested_starts(done, rods, slide, mu, free, dt, t_last)
+                  if (name, rods, law, slide, mu) in FRACTIONAL_SLIDER_CANDIDATES else [])
         t0 = time.perf_counter()
-        r = fit(model, data, free, dt=dt, bounds=bounds, starts=starts, seed=seed)
+        r = fit(model, data, free, dt=dt, bounds=bounds, starts=starts, seed=seed, extra_starts=nested)
+        done[(rods, law, slide, mu)] = r
         sec = time.perf_counter() - t0
         perm = None
         if slide:
