@@ -12,6 +12,9 @@ interpolation of the reference, which is O(1e-12) there).
 The short rod is stiff (t_r = tau_f^(1/alpha) ~ 6e-5) and yields inside its contact layer, where pt2's graded
 steps start at 0.1 t_r whatever dt: the error with sliders levels off near 5e-8 - 9e-8 (the grading's error,
 locked into the plastic set; see docs/permanent-crush.md), while without sliders it falls at order 2.
+
+A second table does the same for scheme gl (first order, full history: O(n^2) per run), its errors against
+the same pt2 references, and the cost of gl against pt2 on the model with sliders at the same dt.
 """
 
 from __future__ import annotations
@@ -70,6 +73,20 @@ def main() -> None:
             out.append((median_time(lambda m=m, dt=dt: simulate(m, dt=dt), rep), err))
         (t0, e0), (t1, e1) = out
         print(f"{dt:8.1e} {1e3 * t0:22.3f} {e0:9.2e} {1e3 * t1:20.3f} {e1:9.2e} {t1 / t0:6.2f}")
+    print("scheme gl:")
+    print(f"{'dt':>8} {'median no slider (ms)':>22} {'error':>9} {'median sliders (ms)':>20} {'error':>9} {'ratio':>6} "
+          f"{'gl/pt2':>7}")
+    for dt in dts:
+        rep = 5 if args.quick else (15 if dt >= 1e-4 else 5)
+        out = []
+        for i, m in enumerate((plain, sliders)):
+            r = simulate(m, dt=dt, scheme="gl")
+            ref = refs[m.name + str(i)]
+            err = float(np.max(np.abs(r.x - np.interp(r.t, ref.t, ref.x))))
+            out.append((median_time(lambda m=m, dt=dt: simulate(m, dt=dt, scheme="gl"), rep), err))
+        (t0, e0), (t1, e1) = out
+        tp = median_time(lambda dt=dt: simulate(sliders, dt=dt), rep)
+        print(f"{dt:8.1e} {1e3 * t0:22.3f} {e0:9.2e} {1e3 * t1:20.3f} {e1:9.2e} {t1 / t0:6.2f} {t1 / tp:7.2f}")
 
 
 if __name__ == "__main__":
