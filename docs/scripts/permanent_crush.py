@@ -1,8 +1,12 @@
 """Figures and numbers of docs/permanent-crush.md (issue 11: rods that yield).
 
 Run from the repository root:  python docs/scripts/permanent_crush.py
-Writes docs/figures/permanent-crush-*.png and prints the NHTSA 7504 comparison table (with sliders) that
-the page quotes, with the predicted permanent crush beside the measured static crush of test.meta.
+Writes docs/figures/permanent-crush-*.png, the fits' numbers to docs/figures/permanent-crush-*.json, and
+prints the tables the page quotes: the NHTSA 7504 comparison with sliders (standard and fractional Zener
+rods), with the predicted permanent crush beside the measured static crush of test.meta, and the global fits
+of the paper's data with and without sliders (standard and fractional Zener rods). The staged fits of the
+paper's data are computed by ``fraccrash reproduce`` (its report's model comparison), not here.
+About 3 minutes on one core.
 """
 
 from __future__ import annotations
@@ -66,28 +70,91 @@ def figure_law() -> None:
     fig.savefig(OUT / "permanent-crush-law.png", dpi=130)
 
 
+def gl_verification() -> None:
+    """Scheme gl with sliders: max errors against the alpha = 1 hybrid reference (tests/references/hybrid_slider.py)
+    and, for fractional rods, against pt2 at dt = 1e-4 on random admissible models (as in
+    tests/schemes/test_gl_slider.py, 60 seeds)."""
+    import math
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+    from references.hybrid_slider import SliderRod, solve
+    from schemes.test_gl_slider import CASES, STEPS, _random_fractional_model
+
+    def slope(dts, errs):
+        return float(np.polyfit(np.log(dts), np.log(errs), 1)[0])
+
+    print("| case | error | " + " | ".join(f"{dt:g}" for dt in STEPS) + " | fitted slope |")
+    print("|---|---|" + "---|" * len(STEPS) + "---|")
+    for case in ("one-rod", "two-rods-friction"):
+        rods, friction = CASES[case]
+        model = Model(rods=rods, friction=friction, simulation=Simulation(3.0, 1e-3))
+        errs = {"x": [], "yield / yield-end times": [], "final plastic sets": []}
+        for dt in STEPS:
+            r = simulate(model, scheme="gl", dt=dt)
+            ref = solve([SliderRod(q.tau_x, q.tau_f, q.eps, q.gap, q.engage_time, q.yield_force,
+                                   0.0 if q.hardening is None else q.hardening) for q in rods],
+                        friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
+            errs["x"].append(np.max(np.abs(r.x - ref.x)))
+            mine = [e.t for e in r.events if e.kind.value in ("yield", "yield-end")]
+            theirs = [t for t, k, _ in ref.events if k in ("yield", "yield-end")]
+            errs["yield / yield-end times"].append(max(abs(a - b) for a, b in zip(mine, theirs)))
+            errs["final plastic sets"].append(max(abs(r.plastic[q.name][-1] - ref.p[i][-1])
+                                                  for i, q in enumerate(rods)))
+        for what, e in errs.items():
+            print(f"| {case} | {what} | " + " | ".join(f"{v:.3g}" for v in e) + f" | {slope(STEPS, e):.2f} |")
+    dts = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
+    slopes, last, psets, same = [], [], [], 0
+    for seed in range(60):
+        model = _random_fractional_model(np.random.default_rng(seed))
+        ref = simulate(model, dt=1e-4)
+        grid = np.linspace(0.0, ref.t[-1], 500)
+        errs, pe, kinds = [], [], True
+        for dt in dts:
+            r = simulate(model, scheme="gl", dt=dt)
+            k = grid <= r.t[-1]
+            errs.append(np.max(np.abs(np.interp(grid[k], r.t, r.x) - np.interp(grid[k], ref.t, ref.x))))
+            pe.append(max(abs(p[-1] - ref.plastic[n][-1]) for n, p in r.plastic.items()) / dt)
+            kinds = kinds and [(e.kind, e.rod) for e in r.events] == [(e.kind, e.rod) for e in ref.events]
+        slopes.append(slope(dts, errs))
+        last.append(errs[-1] / dts[-1])
+        psets.append(max(pe))
+        same += kinds and math.isfinite(slopes[-1])
+    print(f"gl against pt2 on 60 random fractional models with sliders: fitted slopes {min(slopes):.2f}-"
+          f"{max(slopes):.2f} (median {np.median(slopes):.2f}); error at dt = 1.25e-4 <= {max(last):.2f} dt; final "
+          f"plastic sets within {max(psets):.2f} dt; the same events in {same} of 60")
+
+
 def nhtsa() -> dict:
     pulse = nhtsa_7504()
     p = process(pulse)
     m = metrics_of(p)
     units = fit_units(p, None, pulse.mass)
     t0 = time.perf_counter()
-    comp = compare_models(p, m, units, sliders=True, starts=4)
+    comp = compare_models(p, m, units, sliders=True, fractional_sliders=True, starts=4)
     sec = time.perf_counter() - t0
     meta = example_meta("nhtsa-7504")
     rows = comp.table()
     doc = {"seconds": sec, "static_crush_mean_m": float(meta["static_crush_m"]), "n": len(comp.data),
            "window_s": list(comp.window_s), "max_dynamic_crush_m": m.max_crush_m, "rows": rows,
            "params": {f.name: dict(f.result.params) for f in comp.fits}}
-    (OUT / "permanent-crush-nhtsa.json").write_text(json.dumps(doc, indent=1, default=float))
     print(f"compare_models with sliders: {sec:.1f} s, n = {len(comp.data)}, window {comp.window_s}")
-    print("| model | k | RMSE (m/s) | SSE (m^2/s^2) | AICc | BIC | mu | permanent crush (m) |")
-    print("|---|---|---|---|---|---|---|---|")
-    for r in rows:
+    print("| model | k | RMSE (m/s) | SSE (m^2/s^2) | AICc | BIC | mu | alpha | permanent crush (m) | "
+          "second rod's set (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for f, r in zip(comp.fits, rows):
         pc = r.get("permanent_crush_m")
         bic = r.get("bic")
+        second = "-"
+        if pc is not None and f.rods == 2:
+            res = simulate(f.result.model, dt=f.result.model.simulation.dt, t_end=10.0 * float(comp.data.t[-1]))
+            second = f"{res.plastic['r2'][-1] * units.length:.3f}"
+            r["second_rod_set_m"] = float(res.plastic["r2"][-1] * units.length)
+        alpha = ", ".join(f"{a:.3g}" for a in r["alpha"]) if r["law"] == "fractional-zener" else "1"
         print(f"| {r['model']} | {r['k']} | {r['rmse_m_s']:.4f} | {r['sse_m2_s2']:.4g} | {r['aicc']:.1f} | "
-              f"{'-' if bic is None else f'{bic:.1f}'} | {r['mu']:.3g} | {'-' if pc is None else f'{pc:.3f}'} |")
+              f"{'-' if bic is None else f'{bic:.1f}'} | {r['mu']:.3g} | {alpha} | "
+              f"{'-' if pc is None else f'{pc:.3f}'} | {second} |")
+    (OUT / "permanent-crush-nhtsa.json").write_text(json.dumps(doc, indent=1, default=float))
     # force-crush of the best slider fit with mu = 0 against the measured one
     best = min((f for f in comp.fits if "slider" in f.name and f.name.endswith("mu = 0")),
                key=lambda f: f.result.aicc)
@@ -119,23 +186,26 @@ def nhtsa() -> dict:
     return doc
 
 
-def paper_global() -> None:
-    """Global fits (all 14 points; tau_x, tau_f, eps of both rods, the engagement time, mu) of two standard
-    Zener rods with and without perfectly plastic sliders at mu = 0 and mu <= 1: does friction still have to
-    stand in for plasticity once the protocol is not staged? (Not part of `fraccrash reproduce`, which must
-    stay within 30 s.)"""
+def paper_global() -> list[dict]:
+    """Global fits (all 14 points; tau_x, tau_f, eps of both rods, the engagement time, mu; alpha of both rods
+    for fractional Zener rods) of two standard and two fractional Zener rods with and without perfectly plastic
+    sliders at mu free, mu <= 1 and mu = 0: does friction still have to stand in for plasticity once the
+    protocol is not staged? A fractional fit also starts from the standard Zener fit with the same sliders and
+    friction (which it nests, alpha = 1). (Not part of `fraccrash reproduce`, which must stay within 30 s.)"""
     from fraccrash.data import paper_data
     from fraccrash.identify import fit
     from fraccrash.reproduce import EXPLORE_DT, two_rod_model
 
-    base = two_rod_model(True)
     free0 = ["long.tau_x", "long.tau_f", "long.eps", "short.tau_x", "short.tau_f", "short.eps", "short.engage_time"]
     data = paper_data("all")
-    print("| rods | mu | k | SSE | AICc | BIC | mu fitted | permanent crush (long) | set of the short rod |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for sliders in (False, True):
-        for mu in ("mu free", "mu <= 1", "mu = 0"):
-            m, free, bounds = base, list(free0), {}
+    print("| rods | mu | k | SSE | AICc | BIC | mu fitted | alpha (long, short) | set of the long (front) rod | "
+          "set of the short rod |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    rows, done = [], {}
+    for law, base, alphas in (("standard Zener", two_rod_model(True), []),
+                              ("fractional Zener", two_rod_model(False), ["long.alpha", "short.alpha"])):
+        for sliders, mu in ((s, mu) for s in (False, True) for mu in ("mu free", "mu <= 1", "mu = 0")):
+            m, free, bounds = base, free0 + alphas, {}
             if sliders:
                 m = m.with_values({"long.yield_force": 5.0, "short.yield_force": 50.0})
                 free += ["long.yield_force", "short.yield_force"]
@@ -146,16 +216,27 @@ def paper_global() -> None:
                 if mu == "mu <= 1":
                     m = m.with_values({"friction.mu": 1.0})
                     bounds["friction.mu"] = (0.0, 1.0)
+            nested = done.get(("standard Zener", sliders, mu)) if alphas else None
             t0 = time.perf_counter()
-            r = fit(m, data, free, starts=16, seed=0, explore_dt=EXPLORE_DT, bounds=bounds)
+            r = fit(m, data, free, starts=16, seed=0, explore_dt=EXPLORE_DT, bounds=bounds,
+                    extra_starts=[] if nested is None else [{k: nested.model.value(k) for k in free}])
+            sec = time.perf_counter() - t0
+            done[(law, sliders, mu)] = r
             sets = simulate(r.model).plastic if sliders else None
             cells = "- | -" if sets is None else f"{sets['long'][-1]:.4g} | {sets['short'][-1]:.4g}"
-            print(f"| standard Zener{' + sliders' if sliders else ''} | {mu} | {len(free)} | {r.sse:.4g} | "
-                  f"{r.aicc:.2f} | {r.bic:.2f} | {r.model.friction.mu:.3g} | {cells} | "
-                  f"({time.perf_counter() - t0:.1f} s)")
+            alpha = f"{r.model.rod('long').alpha:.3g}, {r.model.rod('short').alpha:.3g}" if alphas else "1, 1"
+            print(f"| {law}{' + sliders' if sliders else ''} | {mu} | {len(free)} | {r.sse:.4g} | "
+                  f"{r.aicc:.2f} | {r.bic:.2f} | {r.model.friction.mu:.3g} | {alpha} | {cells} | ({sec:.1f} s)",
+                  flush=True)
+            rows.append({"rods": law, "sliders": sliders, "mu": mu, "k": len(free), "sse": r.sse, "aicc": r.aicc,
+                         "bic": r.bic, "mu_fitted": r.model.friction.mu, "params": dict(r.params), "seconds": sec,
+                         "sets": None if sets is None else {k: float(v[-1]) for k, v in sets.items()}})
+    (OUT / "permanent-crush-paper-global.json").write_text(json.dumps(rows, indent=1, default=float))
+    return rows
 
 
 if __name__ == "__main__":
     figure_law()
+    gl_verification()
     nhtsa()
     paper_global()

@@ -98,7 +98,8 @@ def test_gl_and_pt2_converge_toward_each_other_on_fractional_rods(seed):
     """alpha < 1 with sliders: max |x_gl - x_pt2| (pt2 at dt = 1e-4, its own error ~1e-8) over the run falls
     at order ~1 as gl's dt falls. Measured on 60 random models like these: fitted slopes 0.60-1.80 (median
     1.0; the low ones still pre-asymptotic), error at dt = 1.25e-4 <= 0.48 dt, final plastic sets within
-    0.59 dt (0.62 dt on the seeds below), the same events in the same order, every invariant held."""
+    0.61 dt (0.62 dt on the seeds below), the same events in the same order, every invariant held
+    (docs/scripts/permanent_crush.py, gl_verification(), prints these figures)."""
     model = _random_fractional_model(np.random.default_rng(1111 + seed))
     ref = simulate(model, dt=1e-4)
     assert ref.invariants.ok, ref.status
