@@ -116,3 +116,18 @@ def test_gl_and_pt2_converge_toward_each_other_on_fractional_rods(seed):
             assert abs(p[-1] - ref.plastic[name][-1]) < 1.0 * dt
     assert eoc.order > 0.5 and eoc.errors[-1] < eoc.errors[0] / 2.5, eoc.table()
     assert eoc.errors[-1] < 1.0 * 1.25e-4, eoc.table()
+
+
+def test_paper_kernel_refuses_a_slider_even_when_called_directly():
+    """The fits call a scheme's ``integrate`` without ``simulate``: the printed algorithm, which has no slider,
+    must refuse one there too rather than drop it."""
+    from fraccrash.data import paper_data
+    from fraccrash.errors import InputError
+    from fraccrash.identify import fit
+    from fraccrash.schemes.gl import run_gl_family
+
+    model = Model(rods=ONE, simulation=Simulation(0.151, 1e-3))
+    with pytest.raises(InputError, match=r"a\.yield_force: the paper's printed algorithm has no plastic slider"):
+        run_gl_family(model, 1e-3, 0.151, paper=True)
+    with pytest.raises(InputError, match=r"a\.yield_force"):
+        fit(model, paper_data("table1"), ["a.tau_x"], scheme="paper", starts=1)
