@@ -79,7 +79,8 @@ def gl_verification() -> None:
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
     from references.hybrid_slider import SliderRod, solve
-    from schemes.test_gl_slider import CASES, STEPS, _random_fractional_model
+    from schemes.test_gl_slider import STEPS, _random_fractional_model
+    from slider_cases import CASES
 
     def slope(dts, errs):
         return float(np.polyfit(np.log(dts), np.log(errs), 1)[0])

@@ -12,38 +12,23 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 from eoc import EOCRecorder
-from references.hybrid_slider import SliderRod, solve
+from references.hybrid_slider import solve
+from slider_cases import CASES, ONE, ref_rods
 
 from fraccrash.events import EventKind
 from fraccrash.model import Friction, Model, Rod, Simulation
 from fraccrash.simulate import simulate
 
-ONE = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),)
-TWO = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),
-       Rod("b", 1.0, 0.8, 0.1, 20.0, gap=0.05, yield_force=2.0, hardening=0.0))
-CASES = {
-    "one-rod": (ONE, Friction()),
-    "one-rod-friction": (ONE, Friction(0.4, "after-approach")),
-    "two-rods": (TWO, Friction()),
-    "two-rods-friction": (TWO, Friction(0.3, "after-approach")),
-}
 STEPS = (2e-3, 1e-3, 5e-4, 2.5e-4)
 # Largest error / dt over STEPS, measured: x, the yield / yield-end times, the final plastic sets; the asserts
 # allow 1.3 times.
 MEASURED_X = {"one-rod": 0.075, "one-rod-friction": 0.091, "two-rods": 0.123, "two-rods-friction": 0.057}
 MEASURED_EVENTS = 0.153
 MEASURED_P = {"one-rod": 0.067, "one-rod-friction": 0.067, "two-rods": 0.020, "two-rods-friction": 0.020}
-
-
-def _ref_rods(model):
-    return [SliderRod(r.tau_x, r.tau_f, r.eps, r.gap, r.engage_time,
-                      math.inf if r.yield_force is None else r.yield_force,
-                      0.0 if r.hardening is None else r.hardening) for r in model.rods]
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -56,7 +41,7 @@ def test_order_one_against_hybrid_reference(case):
     for dt in STEPS:
         r = simulate(model, scheme="gl", dt=dt)
         assert r.invariants.ok, r.status
-        ref = solve(_ref_rods(model), friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
+        ref = solve(ref_rods(model), friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
         eoc_x.add(dt, np.max(np.abs(r.x - ref.x)))
         mine = [(e.t, e.kind.value, e.rod) for e in r.events if e.kind in (EventKind.YIELD, EventKind.YIELD_END)]
         theirs = [(t, k, model.rods[i].name) for t, k, i in ref.events if k in ("yield", "yield-end")]

@@ -21,28 +21,12 @@ from fraccrash.events import EventKind
 from fraccrash.model import Friction, Model, Rod, Simulation
 from fraccrash.simulate import simulate
 
-from references.hybrid_slider import SliderRod, solve
-
-
-def _ref_rods(model):
-    return [SliderRod(r.tau_x, r.tau_f, r.eps, r.gap, r.engage_time,
-                      math.inf if r.yield_force is None else r.yield_force,
-                      0.0 if r.hardening is None else r.hardening) for r in model.rods]
+from references.hybrid_slider import solve
+from slider_cases import CASES, ONE, ref_rods
 
 
 def _slope(dts, errs):
     return float(np.polyfit(np.log(dts), np.log(errs), 1)[0])
-
-
-ONE = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),)
-TWO = (Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),
-       Rod("b", 1.0, 0.8, 0.1, 20.0, gap=0.05, yield_force=2.0, hardening=0.0))
-CASES = {
-    "one-rod": (ONE, Friction()),
-    "one-rod-friction": (ONE, Friction(0.4, "after-approach")),
-    "two-rods": (TWO, Friction()),
-    "two-rods-friction": (TWO, Friction(0.3, "after-approach")),
-}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -54,7 +38,7 @@ def test_order_two_against_hybrid_reference(case):
     for dt in dts:
         r = simulate(model, dt=dt)
         assert r.invariants.ok, r.status
-        ref = solve(_ref_rods(model), friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
+        ref = solve(ref_rods(model), friction.mu, friction.active, 3.0, t_eval=np.array(r.t))
         errs.append(float(np.max(np.abs(r.x - ref.x))))
         mine = [(e.t, e.kind.value, e.rod) for e in r.events if e.kind.value in ("yield", "yield-end")]
         theirs = [(t, k, model.rods[i].name) for t, k, i in ref.events if k in ("yield", "yield-end")]
@@ -147,7 +131,7 @@ def test_random_sliders_against_reference(seed):
     model = Model(rods=tuple(rods), friction=friction, simulation=Simulation(4.0, 5e-4))
     r = simulate(model)
     assert r.invariants.ok, r.status
-    ref = solve(_ref_rods(model), friction.mu, friction.active, 4.0, t_eval=np.array(r.t))
+    ref = solve(ref_rods(model), friction.mu, friction.active, 4.0, t_eval=np.array(r.t))
     assert float(np.max(np.abs(r.x - ref.x))) < 2e-5
     kinds = [e.kind.value for e in r.events if e.kind in (EventKind.YIELD, EventKind.YIELD_END)]
     assert kinds == [k for _, k, _ in ref.events if k in ("yield", "yield-end")]
