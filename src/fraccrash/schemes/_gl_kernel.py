@@ -24,7 +24,8 @@ f_tr = A (x_n - g - p_{n-1}) + B_n is compared with fY = f_y + H p_{n-1}; above 
 dp = (f_tr - fY) / (A + H) (the return map of the complementarity dp >= 0, f <= f_y + H p,
 dp (f - f_y - H p) = 0 at t_n), so f_n = fY + H dp and y_ve = x_n - g - p_n. Yield (the yield function
 phi = f_tr - fY turning positive) and yield-end (phi falling back to <= 0 while it slipped, or the rod
-separating) are located inside the step by linear interpolation of phi, like the other events.
+separating) are located by linear interpolation of phi, like the other events: yield inside the step,
+yield-end between the midpoints of the last two steps (see ``_slip_end_time``).
 """
 
 from __future__ import annotations

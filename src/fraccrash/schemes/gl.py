@@ -8,9 +8,10 @@ free rod under its own law, re-contact) and the Coulomb law (14) taken implicitl
 
 Plastic sliders (``Rod.yield_force``, ``Rod.hardening``): y = y_ve + p with eq. (8) acting on y_ve; at each
 step the locked trial force is returned onto the yield surface f = f_y + H p when it exceeds it (the slip
-dp = (f_tr - f_y - H p)/(A + H) >= 0); yield and yield-end are located inside the step by linear
-interpolation of the yield function f_tr - f_y - H p. The same order 1 (tested against an independent
-alpha = 1 hybrid reference with sliders, and against ``pt2`` for fractional rods).
+dp = (f_tr - f_y - H p)/(A + H) >= 0); yield and yield-end are located by linear interpolation of the yield
+function f_tr - f_y - H p (yield inside the step, yield-end between step midpoints). The same order 1
+(tested against an independent alpha = 1 hybrid reference with sliders, and against ``pt2`` for fractional
+rods).
 
 Order 1 in dt (events included): GL is first order and the events are located by linear interpolation.
 Cost: O(n) per step (full history), O(n^2) per run.
