@@ -12,7 +12,7 @@ from scipy import stats
 from scipy.optimize import curve_fit
 
 from fraccrash.data import Dataset
-from fraccrash.identify import fit, model_displacement
+from fraccrash.fit import fit, model_displacement
 from fraccrash.reproduce import one_rod_model
 
 T = np.linspace(0.008, 0.09, 12)

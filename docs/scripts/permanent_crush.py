@@ -125,7 +125,7 @@ def paper_global() -> None:
     stand in for plasticity once the protocol is not staged? (Not part of `fraccrash reproduce`, which must
     stay within 30 s.)"""
     from fraccrash.data import paper_data
-    from fraccrash.identify import fit
+    from fraccrash.fit import fit
     from fraccrash.reproduce import EXPLORE_DT, two_rod_model
 
     base = two_rod_model(True)

@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from fraccrash.data import nhtsa_7504
 from fraccrash.pulse import G0, metrics_of, process
 from fraccrash.pulse.comparison import compare_models
-from fraccrash.pulse.figures import comparison_figure, force_crush_comparison_figure, pulse_figure
+from fraccrash.plotting.pulse import comparison_figure, force_crush_comparison_figure, pulse_figure
 from fraccrash.pulse.fitdata import fit_units
 
 FIG = Path(__file__).resolve().parents[1] / "figures"

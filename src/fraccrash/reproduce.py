@@ -44,7 +44,7 @@ import numpy as np
 from .data import Dataset, paper_data
 from .errors import InputError
 from .events import EventKind, Script
-from .identify import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
+from .fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
 from .model import Friction, Model, Rod, Simulation
 from .schemes import get_scheme
 

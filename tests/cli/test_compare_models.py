@@ -16,7 +16,7 @@ import pytest
 import fraccrash as fc
 from fraccrash.cli import main
 from fraccrash.data import example_path, nhtsa_7504
-from fraccrash.identify import model_series
+from fraccrash.fit import model_series
 from fraccrash.pulse import metrics_of, process
 from fraccrash.pulse.comparison import CANDIDATES, comparison_data
 from fraccrash.pulse.fitdata import fit_units

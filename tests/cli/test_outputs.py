@@ -78,7 +78,7 @@ os.umask(0o027)
 def trap(*a):
     raise AssertionError("os.umask called")
 os.umask = trap
-import fraccrash.cli, fraccrash.cli._output, fraccrash.sweep, fraccrash._files
+import fraccrash.cli, fraccrash.cli._output, fraccrash.atlas, fraccrash._files
 from fraccrash.cli._output import write_outputs
 from fraccrash._files import atomic_write
 write_outputs({str(tmp_path / 'new')!r}, {{"a.txt": b"1"}})
@@ -127,7 +127,7 @@ def test_pulse_ends_with_its_line(tmp_path, capsys):
 
 def test_fitted_toml_of_an_si_fit_keeps_units_and_gives_the_fitted_curve_back(tmp_path):
     from fraccrash.data import paper_file
-    from fraccrash.identify import model_series
+    from fraccrash.fit import model_series
 
     data = tmp_path / "table2_si.csv"
     data.write_text(paper_file("table2", si=True))
@@ -174,7 +174,7 @@ def test_si_dump_round_trips_to_rounding():
 def test_trajectory_figure_in_si_with_events_and_distinct_colours():
     from matplotlib.colors import to_hex
 
-    from fraccrash import plots
+    from fraccrash.plotting import simulation as plots
 
     result = fc.simulate(fc.load_model(TWO_ROD_SI), dt=1e-3)
     fig = plots.trajectory_figure(result, title="si")
@@ -192,7 +192,7 @@ def test_trajectory_figure_in_si_with_events_and_distinct_colours():
 
 
 def test_compare_figure_has_the_event_legend_and_si_labels():
-    from fraccrash import plots
+    from fraccrash.plotting import simulation as plots
 
     model = fc.load_model(TWO_ROD_SI)
     runs = {"gl": fc.simulate(model, scheme="gl", dt=1e-3), "pt2": fc.simulate(model, scheme="pt2", dt=1e-3)}

@@ -12,10 +12,10 @@ import pytest
 from fraccrash.cli import main
 from fraccrash.data import Dataset
 from fraccrash.errors import InputError
-from fraccrash.identify import fit
+from fraccrash.fit import fit
 from fraccrash.model import Model, Rod, Simulation
 from fraccrash.modelfile import dump_model, load_model, model_from_dict
-from fraccrash.sweep import make_spec
+from fraccrash.atlas import make_spec
 from fraccrash.units import SIUnits
 
 GOOD = """
@@ -134,7 +134,7 @@ def test_atlas_varies_a_yield_force_and_refuses_gl():
 
 def test_fit_recovers_a_yield_force():
     """A dotted slider name as a free fit parameter: synthetic data from a known f_y are fitted back."""
-    from fraccrash.identify import model_displacement
+    from fraccrash.fit import model_displacement
 
     truth = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),),
                   simulation=Simulation(1.0, 1e-3))

@@ -32,7 +32,7 @@ print("LOADED", sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})
 
 
 def test_the_help_vocabulary_is_the_library_s():
-    from fraccrash import data, sweep
+    from fraccrash import atlas, data
     from fraccrash.cli import _names
     from fraccrash.pulse import processing, readers
 
@@ -41,7 +41,7 @@ def test_the_help_vocabulary_is_the_library_s():
     assert _names.DEFAULT_CFC == processing.DEFAULT_CFC
     assert _names.UNIT_NAMES == readers.UNIT_NAMES
     assert _names.QUANTITIES == data.QUANTITIES
-    assert _names.MAX_AXES == sweep.MAX_AXES
+    assert _names.MAX_AXES == atlas.MAX_AXES
 
 
 def test_every_command_declares_its_outputs():

@@ -14,4 +14,4 @@ UNIT_NAMES = ("g", "m/s^2", "m/s", "km/h", "m", "mm")
 QUANTITIES = ("displacement", "velocity", "acceleration")
 """``fraccrash.data.QUANTITIES``."""
 MAX_AXES = 3
-"""``fraccrash.sweep.MAX_AXES``."""
+"""``fraccrash.atlas.MAX_AXES``."""

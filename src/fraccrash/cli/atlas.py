@@ -41,9 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import sweep_plots
+    from ..plotting import atlas as atlas_plots
     from ..modelfile import load_model
-    from ..sweep import AtlasStore, check_scheduler_address, make_executor, make_spec, run_atlas
+    from ..atlas import AtlasStore, check_scheduler_address, make_executor, make_spec, run_atlas
     from ._output import (check_scheme, announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
                           warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
                                progress=lambda p: bar.update(p.done, p.total))
         finally:
             bar.close()
-    fig = sweep_plots.atlas_figure(spec, result.table, title=model.name)
+    fig = atlas_plots.atlas_figure(spec, result.table, title=model.name)
     write_outputs(out, {"atlas.png": figure_bytes(fig)})  # the store wrote the rest (atomically)
     counts = ", ".join(f"{k} {v}" for k, v in result.table.counts().items())
     flagged = [r for r in result.table.rows if r[result.table.columns.index("invariants")]]

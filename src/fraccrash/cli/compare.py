@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .. import plots
+    from ..plotting import simulation as plots
     from ..errors import InputError
     from ..modelfile import load_model
     from ..simulate import simulate

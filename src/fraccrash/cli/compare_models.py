@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from ..modelfile import dump_model
     from ..pulse import metrics_of, process
     from ..pulse.comparison import compare_models
-    from ..pulse.figures import comparison_figure, force_crush_comparison_figure
+    from ..plotting.pulse import comparison_figure, force_crush_comparison_figure
     from ..pulse.fitdata import fit_units
     from ..rheology import check_finite
     from ..units import SIUnits

@@ -26,7 +26,7 @@ from ._names import QUANTITIES
 
 if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
     from ..data import Dataset
-    from ..identify import FitResult
+    from ..fit import FitResult
     from ..model import Model
 
 OUTPUTS = ("fit.json", "fitted.toml", "fit.png")
@@ -164,13 +164,13 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
 def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
     """Data, fitted curve (and the starting model's), and the residuals; in SI for SI data."""
     if result.data_units is not None:
-        from ..pulse.figures import fit_figure_si
+        from ..plotting.pulse import fit_figure_si
 
         return fit_figure_si(result, start=start, title=title)
     import numpy as np
     from matplotlib.figure import Figure
 
-    from ..identify import model_series
+    from ..fit import model_series
 
     # a Figure of its own, not pyplot's: the CLI never switches a backend or keeps global figure state
     fig = Figure(figsize=(7.5, 6.5), layout="constrained")
@@ -202,7 +202,7 @@ def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
 def run(args: argparse.Namespace) -> int:
     """Read everything, fit, then write the outputs at once (bad input leaves no files)."""
     from ..errors import InputError
-    from ..identify import NRMSE_DEFINITION, fit
+    from ..fit import NRMSE_DEFINITION, fit
     from ..modelfile import dump_model, load_model
     from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
                           positive_int, run_overrides, write_outputs, wrote)

@@ -101,7 +101,7 @@ def processing_info(pulse, processed, metrics, mass_given: bool) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Read, process, compute, then write every output at once (bad input leaves no directory)."""
-    from ..pulse.figures import force_crush_figure, pulse_figure
+    from ..plotting.pulse import force_crush_figure, pulse_figure
     from ..pulse.metrics import metrics_of
     from ..pulse.processing import process
     from ..rheology import check_finite

@@ -60,7 +60,7 @@ def _plt():
 def _curve(model: Model, t_max: float, scheme: str, dt: float):
     import numpy as np
 
-    from ..identify import model_displacement
+    from ..fit import model_displacement
 
     tt = np.linspace(0.0, t_max, 500)
     return tt, model_displacement(model, tt, scheme=scheme, dt=dt)[0]
@@ -158,7 +158,7 @@ def fig5(rep: Reproduction):
 
 def fig6(rep: Reproduction):
     """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
-    from ..plots import FORCE_COLORS, V_COLOR, mark_events
+    from ..plotting.simulation import FORCE_COLORS, V_COLOR, mark_events
     from ..reproduce import T_END, two_rod_model
     from ..simulate import simulate
 

@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import plots
+    from ..plotting import simulation as plots
     from ..modelfile import load_model
     from ..simulate import simulate
     from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, csv_bytes,

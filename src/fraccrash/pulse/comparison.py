@@ -20,9 +20,9 @@ differentiated) from first contact to the separation t_s of the metrics (the imp
 vehicle rolls off under forces the model does not describe), or to the end of the record without one,
 sampled every ``spacing_s`` (default 1 ms: filtered samples closer than the filter's time scale are not
 independent, and AICc counts them as if they were). The same points for every candidate, so the SSE,
-RMSE and AICc compare (AICc = n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), :func:`fraccrash.identify.information_criteria`).
+RMSE and AICc compare (AICc = n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), :func:`fraccrash.fit.information_criteria`).
 
-**Fits.** :func:`fraccrash.identify.fit` (multi-start bounded least squares, ``starts`` starts with
+**Fits.** :func:`fraccrash.fit.fit` (multi-start bounded least squares, ``starts`` starts with
 ``seed``); starting values from the metrics: eps = (v0^2 / g / C_max)^2 (the linear spring that stops
 the car within C_max; split between two rods), tau_x = 0.01, tau_f = tau_x / 10, alpha = 0.7, the
 second rod's engagement at t_m / 2, mu = 0.3. eps is bounded in [1e-2, 1e6] (the default [1e-3, 1e3]
@@ -87,7 +87,7 @@ class CandidateFit:
     law: str
     """``kelvin-voigt``, ``standard-zener`` or ``fractional-zener``."""
     result: object
-    """The :class:`~fraccrash.identify.FitResult`."""
+    """The :class:`~fraccrash.fit.FitResult`."""
     rmse_si: float
     """RMSE of the velocity residuals, m/s."""
     seconds: float
@@ -200,7 +200,7 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
     """Fit the six :data:`CANDIDATES` to the velocity of ``p`` (with its metrics ``m``); see the module
     docstring. ``on_fit`` reports each finished fit (the library prints nothing). ``sliders`` adds the
     :data:`SLIDER_CANDIDATES` of issue 11 (rods that yield; ten more fits)."""
-    from ..identify import fit
+    from ..fit import fit
 
     if not (math.isfinite(dt_s) and dt_s > 0):
         raise InputError("dt_s", f"must be > 0, got {dt_s:g}")

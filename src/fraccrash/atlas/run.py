@@ -45,13 +45,13 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from ._files import atomic_write
-from .errors import InputError
-from .events import EventKind, Script
-from .model import Model, Simulation, available_memory, check_run_memory, format_bytes
-from .schemes import DEFAULT_SCHEME, get_scheme
-from .simulate import simulate
+from .. import __version__
+from .._files import atomic_write
+from ..errors import InputError
+from ..events import EventKind, Script
+from ..model import Model, Simulation, available_memory, check_run_memory, format_bytes
+from ..schemes import DEFAULT_SCHEME, get_scheme
+from ..simulate import simulate
 
 MAX_AXES = 3
 """An atlas varies one to three parameters."""

@@ -11,9 +11,9 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from .metrics import PulseMetrics
-from .processing import ProcessedPulse
-from .readers import G0
+from ..pulse.metrics import PulseMetrics
+from ..pulse.processing import ProcessedPulse
+from ..pulse.readers import G0
 
 
 def _fmt(x, spec: str, scale: float = 1.0) -> str:
@@ -94,7 +94,7 @@ _COLORS = ("tab:gray", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:
 def comparison_figure(comp, title: str = ""):
     """The fitted velocity of every candidate against the measured one, and the residuals (SI, ms from
     first contact)."""
-    from ..identify import model_series
+    from ..fit import model_series
 
     u = comp.units
     fig = Figure(figsize=(8.0, 7.0), layout="constrained")
@@ -154,7 +154,7 @@ def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass
 def fit_figure_si(result, start=None, title: str = ""):
     """A fit of SI data in SI: data, fitted curve (and the starting model's) and residuals against the data's
     own time axis from first contact (ms); velocity in m/s, displacement in m, acceleration in g."""
-    from ..identify import model_series
+    from ..fit import model_series
 
     u = result.data_units
     q = result.quantity

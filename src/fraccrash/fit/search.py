@@ -58,15 +58,15 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 from scipy import optimize, stats
 
-from .data import QUANTITIES, Dataset
-from .errors import InputError
-from .events import EventKind, Script, classify
-from .model import Model
-from .result import SimulationResult
-from .units import SIUnits
-from .rheology import check_finite
-from .schemes import get_scheme
-from .simulate import simulate
+from ..data import QUANTITIES, Dataset
+from ..errors import InputError
+from ..events import EventKind, Script, classify
+from ..model import Model
+from ..result import SimulationResult
+from ..units import SIUnits
+from ..rheology import check_finite
+from ..schemes import get_scheme
+from ..simulate import simulate
 
 Progress = Callable[[int, int], None]
 """Progress callback: (units done, units in total)."""

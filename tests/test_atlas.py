@@ -16,7 +16,7 @@ import pytest
 from scipy.optimize import brentq
 
 import fraccrash as fc
-from fraccrash import sweep
+from fraccrash import atlas
 from fraccrash.cli import main
 from fraccrash.errors import InputError
 
@@ -37,18 +37,18 @@ def two_rod():
 
 # -- grid -------------------------------------------------------------------------------------------------
 def test_linear_and_log_axes_hold_the_closed_form_values():
-    a = sweep.parse_vary("friction.mu=0:10:6")
+    a = atlas.parse_vary("friction.mu=0:10:6")
     assert a.values().tolist() == pytest.approx([0, 2, 4, 6, 8, 10], abs=1e-15)
-    g = sweep.parse_vary("short.tau_f = 1e-4:1e-2:3", log=True)
+    g = atlas.parse_vary("short.tau_f = 1e-4:1e-2:3", log=True)
     assert g.name == "short.tau_f" and g.values() == pytest.approx([1e-4, 1e-3, 1e-2], rel=1e-12)
-    assert sweep.parse_vary("long.alpha=0.5:0.5:1").values().tolist() == [0.5]
+    assert atlas.parse_vary("long.alpha=0.5:0.5:1").values().tolist() == [0.5]
 
 
 @pytest.mark.parametrize("text", ["friction.mu", "friction.mu=0:1", "friction.mu=a:1:3", "friction.mu=0:1:0",
                                   "friction.mu=0:1:2.5", "friction.mu=0:inf:3", "friction.mu=0:1:1"])
 def test_bad_vary_syntax_is_an_input_error(text):
     with pytest.raises(InputError, match="--vary"):
-        sweep.parse_vary(text)
+        atlas.parse_vary(text)
 
 
 def test_spec_rejects_unknown_repeated_and_too_many_parameters(two_rod):
@@ -58,11 +58,11 @@ def test_spec_rejects_unknown_repeated_and_too_many_parameters(two_rod):
            (["friction.mu=0:1:2"], ["long.alpha"], "--log"), (["friction.mu=0:1:2"], ["friction.mu"], "START")]
     for vary, log, match in bad:
         with pytest.raises(InputError, match=match):
-            sweep.make_spec(two_rod, vary, log)
+            atlas.make_spec(two_rod, vary, log)
 
 
 def test_grid_order_is_c_order_and_columns_follow_the_issue(two_rod):
-    spec = sweep.make_spec(two_rod, ["friction.mu=0:1:2", "short.engage_time=0.01:0.03:3"])
+    spec = atlas.make_spec(two_rod, ["friction.mu=0:1:2", "short.engage_time=0.01:0.03:3"])
     pts = [spec.point(i) for i in range(spec.size)]
     got = np.array([(p["friction.mu"], p["short.engage_time"]) for p in pts])
     np.testing.assert_allclose(got, [(0, 0.01), (0, 0.02), (0, 0.03), (1, 0.01), (1, 0.02), (1, 0.03)], atol=1e-15)
@@ -78,8 +78,8 @@ def test_huge_friction_captures_at_the_end_of_the_approach(two_rod):
     # eps tau_x / tau_f (the relaxation modulus at t = 0+, which only decreases) times its compression, and the
     # compression is at most t_end * v0 = 0.151. Net force <= (36.696/0.103 + 98.373/1e-4) * 0.151 < 1.5e5:
     # with mu = 1e7 the Coulomb law (14) holds the block at v = 0, so there is no rebound.
-    spec = sweep.make_spec(two_rod, ["friction.mu=1e7:1e7:1"])
-    row = sweep.evaluate_point(spec, 0)
+    spec = atlas.make_spec(two_rod, ["friction.mu=1e7:1e7:1"])
+    row = atlas.evaluate_point(spec, 0)
     assert row["script"] == "capture-approach" and row["error"] == ""
     assert row["t_capture"] == pytest.approx(row["t_approach_end"]) and row["t_impact_end"] == row["t_capture"]
     assert row["v_final"] == 0.0 and row["t_separation_long"] is None and row["t_separation_short"] is None
@@ -95,9 +95,9 @@ def test_one_rod_without_friction_separates_as_the_closed_form_says():
     from references.hybrid_ode import one_rod_expm
 
     model = fc.load_model(ONE_ROD)
-    spec = sweep.make_spec(model, ["rod.alpha=1:1:1", "rod.tau_f=0.02:0.5:3"], t_end=1.0, dt=1e-4)
+    spec = atlas.make_spec(model, ["rod.alpha=1:1:1", "rod.tau_f=0.02:0.5:3"], t_end=1.0, dt=1e-4)
     for i in range(spec.size):
-        row = sweep.evaluate_point(spec, i)
+        row = atlas.evaluate_point(spec, i)
         p = spec.point(i)
         eps, tau_x, tau_f = model.rods[0].eps, model.rods[0].tau_x, p["rod.tau_f"]
         def f(t, eps=eps, tau_x=tau_x, tau_f=tau_f):
@@ -164,8 +164,8 @@ def test_inadmissible_points_give_error_rows_and_the_sweep_goes_on(tmp_path):
             assert "tau_f" in r["error"] and "tau_x" in r["error"]
         else:
             assert "engage_time" in r["error"]
-    table = sweep.read_atlas(out / "atlas.csv")
-    assert table.counts()[sweep.ERROR_SCRIPT] == 5
+    table = atlas.read_atlas(out / "atlas.csv")
+    assert table.counts()[atlas.ERROR_SCRIPT] == 5
 
 
 # -- the three execution paths ----------------------------------------------------------------------------
@@ -212,7 +212,7 @@ def test_unreachable_scheduler_is_an_input_error():
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     with pytest.raises(InputError, match="--scheduler: no Dask scheduler answers at"):
-        sweep.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
+        atlas.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
 
 
 # -- resumable store ----------------------------------------------------------------------------------------
@@ -228,9 +228,9 @@ FIRST_RUN = """
 import sys, time
 from pathlib import Path
 import fraccrash as fc
-from fraccrash import sweep
+from fraccrash import atlas
 model_path, out, marker, after = sys.argv[1], sys.argv[2], Path(sys.argv[3]), int(sys.argv[4])
-spec = sweep.make_spec(fc.load_model(model_path), ["friction.mu=0:10:10", "short.engage_time=0:0.1:8"], dt=1e-3)
+spec = atlas.make_spec(fc.load_model(model_path), ["friction.mu=0:10:10", "short.engage_time=0:0.1:8"], dt=1e-3)
 
 def hold(p):
     if p.done >= after:
@@ -238,8 +238,8 @@ def hold(p):
         while True:
             time.sleep(60)
 
-with sweep.make_executor(workers=2) as handle:
-    sweep.run_atlas(spec, out, executor=handle, batch_size=4, progress=hold)
+with atlas.make_executor(workers=2) as handle:
+    atlas.run_atlas(spec, out, executor=handle, batch_size=4, progress=hold)
 """
 
 
@@ -307,7 +307,7 @@ def test_kill_9_part_way_then_resume_computes_only_the_missing_points(tmp_path, 
     assert f"({held} already on disk, {total - held} computed" in err
     rows = read_rows(out / "atlas.csv")
     assert len(rows) == total
-    spec = sweep.make_spec(two_rod, KILL_GRID[1:4:2], dt=1e-3)
+    spec = atlas.make_spec(two_rod, KILL_GRID[1:4:2], dt=1e-3)
     names = spec.names
     # every point exactly once, in grid order, and the rows from before the kill unchanged
     np.testing.assert_allclose([[float(r[n]) for n in names] for r in rows],
@@ -316,7 +316,7 @@ def test_kill_9_part_way_then_resume_computes_only_the_missing_points(tmp_path, 
         assert rows[i] == {k: v for k, v in r.items() if k != "index"}
     # rows computed before and after the kill agree with a fresh evaluation
     for i in sorted({0, min(before), max(before), total - 1, 37, 61}):
-        fresh = sweep.format_row(spec, sweep.evaluate_point(spec, i))
+        fresh = atlas.format_row(spec, atlas.evaluate_point(spec, i))
         assert list(rows[i].values()) == fresh
     # a third run finds everything on disk and computes nothing
     assert main(["atlas", str(TWO_ROD), *KILL_GRID, "--out", str(out), "--no-progress"]) == 0
@@ -365,9 +365,9 @@ def test_bad_input_leaves_no_files(tmp_path, capsys):
 
 
 def test_progress_reports_rate_and_time_remaining(two_rod, tmp_path):
-    spec = sweep.make_spec(two_rod, ["friction.mu=0:10:40"])
-    seen: list[sweep.Progress] = []
-    run = sweep.run_atlas(spec, tmp_path / "a", batch_size=8, progress=seen.append)
+    spec = atlas.make_spec(two_rod, ["friction.mu=0:10:40"])
+    seen: list[atlas.Progress] = []
+    run = atlas.run_atlas(spec, tmp_path / "a", batch_size=8, progress=seen.append)
     assert [p.done for p in seen] == [0, 8, 16, 24, 32, 40] and seen[0].eta is None
     assert all(p.total == 40 and p.to_compute == 40 for p in seen)
     mid = seen[3]
@@ -377,16 +377,16 @@ def test_progress_reports_rate_and_time_remaining(two_rod, tmp_path):
 
 # -- figures -------------------------------------------------------------------------------------------------
 def test_one_and_three_parameter_atlases_draw_their_figures(tmp_path, two_rod):
-    from fraccrash import sweep_plots
+    from fraccrash.plotting import atlas as atlas_plots
 
     out = tmp_path / "a3"
     assert main(["atlas", str(TWO_ROD), "--vary", "friction.mu=1:8:3", "--log", "friction.mu", "--vary",
                  "short.engage_time=0.03:0.06:2", "--vary", "long.alpha=0.3:0.4:2", "--out", str(out),
                  "--no-progress"]) == 0
     assert (out / "atlas.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    spec = sweep.make_spec(two_rod, ["friction.mu=0:10:5"], t_end=0.6)
-    table = sweep.run_atlas(spec, tmp_path / "a1").table
-    fig = sweep_plots.atlas_figure(spec, table, title="t")
+    spec = atlas.make_spec(two_rod, ["friction.mu=0:10:5"], t_end=0.6)
+    table = atlas.run_atlas(spec, tmp_path / "a1").table
+    fig = atlas_plots.atlas_figure(spec, table, title="t")
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     counts = table.counts()
     for script, n in counts.items():
@@ -401,7 +401,7 @@ def test_atlas_rows_name_violated_invariants(tmp_path):
     model = fc.model_from_dict({"simulation": {"t_end": 0.3, "dt": 1e-4, "scheme": "gl"},
                                 "rods": [{"name": "r0", "alpha": 0.5, "tau_x": 2.0, "tau_f": 0.1, "eps": 1.0,
                                           "gap": 0.0}]})
-    spec = sweep.make_spec(model, ["r0.eps=1:1e8:2"])
-    rows = [sweep.evaluate_point(spec, i) for i in range(spec.size)]
+    spec = atlas.make_spec(model, ["r0.eps=1:1e8:2"])
+    rows = [atlas.evaluate_point(spec, i) for i in range(spec.size)]
     assert rows[0]["invariants"] == ""
     assert "energy_created" in rows[1]["invariants"].split()

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .sweep import SCRIPT_ORDER, AtlasSpec, AtlasTable, Axis
+from ..atlas import SCRIPT_ORDER, AtlasSpec, AtlasTable, Axis
 
 SCRIPT_COLORS = {"capture-approach": "#1f77b4", "capture-rebound-all": "#2ca02c",
                  "capture-rebound-partial": "#ff7f0e", "separation": "#d62728", "unfinished": "#d9d9d9",
