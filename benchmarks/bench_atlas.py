@@ -19,7 +19,8 @@ import time
 from pathlib import Path
 
 from fraccrash import load_model
-from fraccrash.atlas import make_executor, make_spec, run_atlas
+from fraccrash.atlas import make_spec, run_atlas
+from fraccrash.executor import make_executor
 
 MODEL = Path(__file__).resolve().parent.parent / "examples" / "paper-two-rod-fractional.toml"
 TARGET = 20_000

@@ -16,7 +16,7 @@ import pytest
 from scipy.optimize import brentq
 
 import fraccrash as fc
-from fraccrash import atlas
+from fraccrash import atlas, executor
 from fraccrash.cli import main
 from fraccrash.errors import InputError
 
@@ -212,7 +212,7 @@ def test_unreachable_scheduler_is_an_input_error():
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     with pytest.raises(InputError, match="--scheduler: no Dask scheduler answers at"):
-        atlas.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
+        executor.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
 
 
 # -- resumable store ----------------------------------------------------------------------------------------
@@ -228,7 +228,7 @@ FIRST_RUN = """
 import sys, time
 from pathlib import Path
 import fraccrash as fc
-from fraccrash import atlas
+from fraccrash import atlas, executor
 model_path, out, marker, after = sys.argv[1], sys.argv[2], Path(sys.argv[3]), int(sys.argv[4])
 spec = atlas.make_spec(fc.load_model(model_path), ["friction.mu=0:10:10", "short.engage_time=0:0.1:8"], dt=1e-3)
 
@@ -238,7 +238,7 @@ def hold(p):
         while True:
             time.sleep(60)
 
-with atlas.make_executor(workers=2) as handle:
+with executor.make_executor(workers=2) as handle:
     atlas.run_atlas(spec, out, executor=handle, batch_size=4, progress=hold)
 """
 

@@ -19,7 +19,8 @@ from fraccrash import Friction, Model, Rod, Simulation, dump_model, load_model
 from fraccrash.cli import main
 from fraccrash.data import Dataset, paper_data, paper_file
 from fraccrash.errors import InputError
-from fraccrash.fit import _blend_engagement, evaluate, fit, model_displacement
+from fraccrash.fit import evaluate, fit, model_displacement
+from fraccrash.fit.search import _blend_engagement
 from fraccrash.reproduce import one_rod_model, two_rod_model
 from references.hybrid_ode import one_rod_expm, reference_solution
 

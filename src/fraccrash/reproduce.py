@@ -33,7 +33,6 @@ inputs in either case, so the answer does not depend on the number of workers.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import time
 from concurrent import futures
 from dataclasses import dataclass
@@ -44,6 +43,7 @@ import numpy as np
 from .data import Dataset, paper_data
 from .errors import InputError
 from .events import EventKind, Script
+from .executor import make_executor
 from .fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
 from .model import Friction, Model, Rod, Simulation
 from .schemes import get_scheme
@@ -255,22 +255,16 @@ def _execute(plan: list[_Fit], scheme: str, dt: float, seed: int, starts: int, w
         if progress:
             progress(len(fits), len(plan), node.label)
 
-    if workers <= 1:
-        while todo:  # in plan order, each fit once its dependencies are done
-            node = next(n for n in todo if all(k in fits for k in n.after))
-            todo.remove(node)
-            finished(node, _run_fit(*args(node)))
-    else:
-        ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-        with futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            running: dict[futures.Future, _Fit] = {}
-            while todo or running:
-                for node in [n for n in todo if all(k in fits for k in n.after)]:
-                    todo.remove(node)
-                    running[pool.submit(_run_fit, *args(node))] = node
-                done, _ = futures.wait(running, return_when=futures.FIRST_COMPLETED)
-                for fut in done:
-                    finished(running.pop(fut), fut.result())
+    # one loop for every executor: in-process, each submitted fit runs at once, in plan order
+    with make_executor(workers=workers if workers > 1 else None) as handle:
+        running: dict[futures.Future, _Fit] = {}
+        while todo or running:
+            for node in [n for n in todo if all(k in fits for k in n.after)]:
+                todo.remove(node)
+                running[handle.executor.submit(_run_fit, *args(node))] = node
+            done, _ = futures.wait(running, return_when=futures.FIRST_COMPLETED)
+            for fut in done:
+                finished(running.pop(fut), fut.result())
     for node in sorted(plan, key=lambda n: _depth(n, plan)):
         data = paper_data(node.data)
         for other in node.nests:

@@ -43,7 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..plotting import atlas as atlas_plots
     from ..modelfile import load_model
-    from ..atlas import AtlasStore, check_scheduler_address, make_executor, make_spec, run_atlas
+    from ..atlas import AtlasStore, make_spec, run_atlas
+    from ..executor import check_scheduler_address, make_executor
     from ._output import (check_scheme, announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
                           warm_up, write_outputs, wrote)
     from ._progress import ProgressBar

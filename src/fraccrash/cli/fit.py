@@ -26,7 +26,6 @@ from ._names import QUANTITIES
 
 if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
     from ..data import Dataset
-    from ..fit import FitResult
     from ..model import Model
 
 OUTPUTS = ("fit.json", "fitted.toml", "fit.png")
@@ -161,48 +160,11 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
     return out
 
 
-def fit_figure(result: FitResult, start: Model | None = None, title: str = ""):
-    """Data, fitted curve (and the starting model's), and the residuals; in SI for SI data."""
-    if result.data_units is not None:
-        from ..plotting.pulse import fit_figure_si
-
-        return fit_figure_si(result, start=start, title=title)
-    import numpy as np
-    from matplotlib.figure import Figure
-
-    from ..fit import model_series
-
-    # a Figure of its own, not pyplot's: the CLI never switches a backend or keeps global figure state
-    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
-    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
-    tt = np.linspace(0.0, float(result.t.max()), 400)
-    q = result.quantity
-    if start is not None:
-        xs, _ = model_series(start, tt, q, scheme=result.scheme, dt=result.dt)
-        ax.plot(tt, xs, color="gray", ls="--", lw=1, label="start (model file)")
-    xf, _ = model_series(result.model, tt, q, scheme=result.scheme, dt=result.dt)
-    ax.plot(tt, xf, color="tab:blue", label="fit")
-    marker = "o" if result.t.size <= 200 else "."
-    ax.plot(result.t, result.x_data, marker, color="black", ms=4 if marker == "o" else 2, label="data")
-    ax.set_ylabel({"displacement": "x", "velocity": "v", "acceleration": "a"}[q] + " (dimensionless)")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    res = result.x_fit - result.x_data
-    axr.axhline(0, color="gray", lw=0.6)
-    axr.vlines(result.t, 0, res, color="tab:red")
-    axr.plot(result.t, res, "o", color="tab:red", ms=3)
-    axr.set_ylabel("residual fit - data")
-    axr.set_xlabel("t (dimensionless)")
-    axr.grid(alpha=0.3)
-    fig.suptitle(f"{title}  SSE = {result.sse:.4g}, NRMSE = {100 * result.nrmse:.2f}% "
-                 f"(RMSE / data range), scheme {result.scheme}", fontsize=9)
-    return fig
-
-
 def run(args: argparse.Namespace) -> int:
     """Read everything, fit, then write the outputs at once (bad input leaves no files)."""
     from ..errors import InputError
     from ..fit import NRMSE_DEFINITION, fit
+    from ..plotting.fit import fit_figure
     from ..modelfile import dump_model, load_model
     from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
                           positive_int, run_overrides, write_outputs, wrote)

@@ -6,7 +6,6 @@ chosen and no global state is touched.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -126,7 +125,7 @@ def comparison_figure(comp, title: str = ""):
 def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass: float, title: str = ""):
     """Measured contact force -m a against crush (first contact to separation) with the best fit's and the
     best one-rod fit's."""
-    from .comparison import model_force_crush
+    from ..pulse.comparison import model_force_crush
 
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")
     ax = fig.subplots()
@@ -148,40 +147,4 @@ def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass
     ax.legend(loc="best", fontsize=8)
     ax.set_title(title or f"Force-crush, first contact to separation ({end * 1e3:.1f} ms), m = {mass:g} kg",
                  fontsize=10)
-    return fig
-
-
-def fit_figure_si(result, start=None, title: str = ""):
-    """A fit of SI data in SI: data, fitted curve (and the starting model's) and residuals against the data's
-    own time axis from first contact (ms); velocity in m/s, displacement in m, acceleration in g."""
-    from ..fit import model_series
-
-    u = result.data_units
-    q = result.quantity
-    scale, unit = {"displacement": (u.length, "m"), "velocity": (u.v0, "m/s"),
-                   "acceleration": (u.acceleration / G0, "g")}[q]
-    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
-    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
-    tt = np.linspace(0.0, float(result.t.max()), 400)
-    t_ms = tt * u.time * 1e3
-    if start is not None:
-        ys, _ = model_series(start, tt, q, scheme=result.scheme, dt=result.dt)
-        ax.plot(t_ms, ys * scale, color="gray", ls="--", lw=1, label="start (model file)")
-    yf, _ = model_series(result.model, tt, q, scheme=result.scheme, dt=result.dt)
-    ax.plot(t_ms, yf * scale, color="tab:blue", label="fit")
-    marker = "o" if result.t.size <= 200 else "."
-    td = result.t * u.time * 1e3
-    ax.plot(td, result.x_data * scale, marker, color="black", ms=4 if marker == "o" else 2, label="data")
-    ax.set_ylabel(f"{q} [{unit}]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    res = (result.x_fit - result.x_data) * scale
-    axr.axhline(0, color="gray", lw=0.6)
-    axr.plot(td, res, marker, color="tab:red", ms=3 if marker == "o" else 2)
-    axr.set_ylabel(f"fit - data [{unit}]")
-    axr.set_xlabel("time since first contact [ms]")
-    axr.grid(alpha=0.3)
-    rmse = math.sqrt(result.sse / result.n) * scale
-    fig.suptitle(f"{title}  RMSE = {rmse:.4g} {unit}, NRMSE = {100 * result.nrmse:.2f}% (RMSE / data range), "
-                 f"scheme {result.scheme}".strip(), fontsize=9)
     return fig

@@ -1,0 +1,256 @@
+"""The grid of an atlas and what one grid point gives.
+
+:func:`parse_vary` / :func:`make_spec`: grid axes ``NAME=START:STOP:COUNT`` (linear or log spacing) and the
+:class:`AtlasSpec` that fixes a run (model, axes, scheme, dt, t_end). :func:`evaluate_point` /
+:func:`evaluate_batch`: one grid point -> one plain-dict row (the columns of :meth:`AtlasSpec.columns`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..events import EventKind
+from ..model import Model, Simulation, available_memory, check_run_memory, format_bytes
+from ..schemes import DEFAULT_SCHEME, get_scheme
+from ..simulate import simulate
+from .store import FORMAT
+
+MAX_AXES = 3
+"""An atlas varies one to three parameters."""
+
+_ROW_BYTES = 80
+"""Memory per cell of a stored row (a str of ~20 characters in a list), for the grid-size check."""
+
+_SPEC_RE = re.compile(r"^\s*([^=\s]+)\s*=\s*([^:]+):([^:]+):([^:]+)\s*$")
+
+# -- grid -----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Axis:
+    """One varied parameter: ``count`` values from ``start`` to ``stop`` inclusive."""
+
+    name: str
+    """Dotted parameter name, e.g. ``friction.mu`` or ``short.engage_time``."""
+    start: float
+    """First value."""
+    stop: float
+    """Last value (may be below ``start``: the axis then descends)."""
+    count: int
+    """Number of values, >= 1 (1 requires start == stop)."""
+    log: bool = False
+    """Geometric instead of arithmetic spacing (start and stop > 0)."""
+
+    def values(self) -> np.ndarray:
+        """The grid values along this axis."""
+        if self.log:
+            return np.geomspace(self.start, self.stop, self.count)
+        return np.linspace(self.start, self.stop, self.count)
+
+    def as_dict(self) -> dict:
+        """The axis as stored in the manifest."""
+        return {"name": self.name, "start": self.start, "stop": self.stop, "count": self.count, "log": self.log}
+
+
+def parse_vary(text: str, log: bool = False) -> Axis:
+    """Parse ``NAME=START:STOP:COUNT`` (the ``--vary`` syntax) into an :class:`Axis`.
+
+    Only the syntax and the numbers are checked here; :func:`make_spec` checks the name against a model.
+    """
+    m = _SPEC_RE.match(text) if isinstance(text, str) else None
+    if not m:
+        raise InputError("--vary", f"expected NAME=START:STOP:COUNT (e.g. friction.mu=0:10:21), got {text!r}")
+    name, a, b, c = m.groups()
+    try:
+        start, stop = float(a), float(b)
+    except ValueError:
+        raise InputError("--vary", f"{name}: START and STOP must be numbers, got {a!r}:{b!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError("--vary", f"{name}: START and STOP must be finite, got {a.strip()}:{b.strip()}")
+    try:
+        count = int(c)
+    except ValueError:
+        raise InputError("--vary", f"{name}: COUNT must be a whole number, got {c!r}") from None
+    if count < 1:
+        raise InputError("--vary", f"{name}: COUNT must be >= 1, got {count}")
+    if count == 1 and start != stop:
+        raise InputError("--vary", f"{name}: COUNT 1 needs START = STOP, got {start:g}:{stop:g}")
+    if log and not (start > 0 and stop > 0):
+        raise InputError("--log", f"{name}: log spacing needs START and STOP > 0, got {start:g}:{stop:g}")
+    return Axis(name=name, start=start, stop=stop, count=count, log=log)
+
+
+@dataclass(frozen=True)
+class AtlasSpec:
+    """Everything that determines an atlas's rows: the run's identity (see :meth:`manifest`)."""
+
+    model: Model
+    """The base model; every grid point changes only the varied parameters."""
+    axes: tuple[Axis, ...]
+    """The varied parameters, slowest-varying first (grid index order is C order)."""
+    scheme: str
+    """Scheme name, resolved (never None)."""
+    dt: float
+    """Time step (dimensionless)."""
+    t_end: float
+    """Final time (dimensionless); each run stops earlier when its impact ends."""
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Grid shape, one entry per axis."""
+        return tuple(a.count for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        """Number of grid points."""
+        return int(math.prod(self.shape))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Varied parameter names."""
+        return tuple(a.name for a in self.axes)
+
+    def point(self, index: int) -> dict[str, float]:
+        """Parameter values of grid point ``index`` (C order: the last axis varies fastest)."""
+        if not 0 <= index < self.size:
+            raise IndexError(index)
+        multi = np.unravel_index(index, self.shape)
+        return {a.name: float(v[k]) for a, v, k in zip(self.axes, self._values, multi)}
+
+    @cached_property
+    def _values(self) -> tuple[np.ndarray, ...]:
+        return tuple(a.values() for a in self.axes)
+
+    def columns(self) -> list[str]:
+        """The columns of a row, in file order."""
+        rods = [r.name for r in self.model.rods]
+        return ([*self.names, "script"] + [f"t_contact_{r}" for r in rods] + ["t_approach_end"]
+                + [f"t_separation_{r}" for r in rods]
+                + ["t_capture", "t_impact_end", "max_crush", "t_max_crush", "v_final", "t_final", "invariants",
+                   "error"])
+
+    def model_point(self) -> dict[str, float] | None:
+        """The base model's own values of the varied parameters (None if it has no value for one)."""
+        try:
+            return {a.name: self.model.value(a.name) for a in self.axes}
+        except InputError:
+            return None
+
+    def manifest(self) -> dict:
+        """The run's identity as stored in ``manifest.json``: resuming requires an equal one.
+
+        The model enters by its rods and friction only; dt, t_end and the scheme are entries of their own,
+        so that giving t_end (say) on the command line or in the model file makes no difference.
+        """
+        model = {"rods": [dataclasses.asdict(r) for r in self.model.rods],
+                 "friction": dataclasses.asdict(self.model.friction)}
+        return {"format": FORMAT, "model": model, "axes": [a.as_dict() for a in self.axes],
+                "scheme": self.scheme, "dt": self.dt, "t_end": self.t_end, "columns": self.columns()}
+
+
+def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (), *, scheme: str | None = None,
+              dt: float | None = None, t_end: float | None = None) -> AtlasSpec:
+    """Validate the axes against ``model`` and resolve the run settings into an :class:`AtlasSpec`.
+
+    ``vary`` holds ``NAME=START:STOP:COUNT`` strings or :class:`Axis` objects; ``log`` names the axes
+    with geometric spacing. ``scheme``, ``dt`` and ``t_end`` (dimensionless) default to the model's.
+    """
+    if not isinstance(model, Model):
+        raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
+    log = set(log)
+    if not 1 <= len(vary) <= MAX_AXES:
+        raise InputError("--vary", f"give 1 to {MAX_AXES} parameters to vary, got {len(vary)}")
+    axes = []
+    for v in vary:
+        if isinstance(v, Axis):
+            # re-parsed so that an Axis built by hand gets the same checks as the --vary text
+            axes.append(parse_vary(f"{v.name}={v.start!r}:{v.stop!r}:{v.count}", log=v.log or v.name in log))
+        else:
+            m = _SPEC_RE.match(v) if isinstance(v, str) else None
+            axes.append(parse_vary(v, log=bool(m) and m.group(1) in log))
+    names = [a.name for a in axes]
+    for n in names:  # the rule fit's free names follow too: a name with no effect is an error
+        try:
+            model.check_effective(n, "--vary")
+        except InputError as exc:
+            raise InputError("--vary", f"{exc.rule} (parameters of this model: "
+                             f"{', '.join(model.parameter_names())})") from None
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError("--vary", f"each parameter may be varied once, repeated: {', '.join(dup)}")
+    for n in sorted(log):
+        if n not in names:
+            raise InputError("--log", f"{n!r} is not one of the varied parameters ({', '.join(names)})")
+    sim = model.simulation
+    settings_dt = sim.dt if dt is None else dt
+    settings_t_end = sim.t_end if t_end is None else t_end
+    Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
+    check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt")
+    method = get_scheme(scheme if scheme is not None else sim.scheme)
+    name = method.name
+    slider = [r.name for r in model.rods if r.has_slider] + [n for n in names if n.endswith(".yield_force")]
+    if slider and not method.supports_slider:
+        raise InputError("--scheme", f"scheme {name!r} has no plastic slider ({slider[0].split('.')[0]} yields): "
+                         "use pt2")
+    size = math.prod(a.count for a in axes)
+    need = size * _ROW_BYTES * (len(model.rods) * 2 + 12 + len(axes))
+    have = available_memory()
+    if have is not None and need > have:
+        raise InputError("--vary", f"a grid of {size:.3g} points needs about {format_bytes(need)} of memory for "
+                         f"its rows and {format_bytes(have)} is available: use fewer points")
+    return AtlasSpec(model=model, axes=tuple(axes), scheme=name or DEFAULT_SCHEME, dt=float(settings_dt),
+                     t_end=float(settings_t_end))
+
+
+# -- one point ------------------------------------------------------------------------------------------
+def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
+    """Simulate grid point ``index`` and return its row (keys: :meth:`AtlasSpec.columns`).
+
+    Missing events are None; an inadmissible point (any :class:`InputError` from the model or the run)
+    gives ``script = ""``, None figures and the error message. Other exceptions propagate: they are
+    faults, not properties of the point, and must not be stored as results.
+    """
+    values = spec.point(index)
+    row: dict[str, Any] = dict.fromkeys(spec.columns())
+    row.update(values)
+    row["script"] = ""
+    row["invariants"] = ""
+    row["error"] = ""
+    try:
+        model = spec.model.with_values(values)
+        result = simulate(model, scheme=spec.scheme, dt=spec.dt, t_end=spec.t_end)
+    except InputError as exc:
+        row["error"] = " ".join(str(exc).split())  # one line, whatever the message
+        return row
+    series = {"x": result.x, "v": result.v, "a": result.a, "the kinetic energy": result.energy.kinetic,
+              "the energy residual": result.energy.residual}
+    bad = next((k for k, arr in series.items() if not np.isfinite(arr).all()), None)
+    if bad is not None:  # no NaN or infinity reaches atlas.csv: the point is outside the scheme's range
+        t_bad = float(result.t[np.flatnonzero(~np.isfinite(series[bad]))[0]])
+        row["error"] = (f"scheme {spec.scheme} overflowed: {bad} is not finite from t = {t_bad:.6g} (parameters "
+                        "outside the range it can integrate at this dt)")
+        return row
+    row["script"] = result.script.value
+    # the physics checked on every run (result.invariants): the names of those violated, '' when all hold
+    row["invariants"] = " ".join(c.name for c in result.invariants.checks if not c.ok)
+    for r in model.rods:
+        row[f"t_contact_{r.name}"] = result.event_time(EventKind.CONTACT, r.name)
+        row[f"t_separation_{r.name}"] = result.event_time(EventKind.SEPARATION, r.name)
+    row["t_approach_end"] = result.event_time(EventKind.APPROACH_END)
+    row["t_capture"] = result.event_time(EventKind.CAPTURE)
+    row["t_impact_end"] = result.event_time(EventKind.IMPACT_END)
+    row["t_max_crush"], row["max_crush"] = result.max_crush
+    row["t_final"], _, row["v_final"] = result.final
+    return row
+
+
+def evaluate_batch(spec: AtlasSpec, indices: Sequence[int]) -> list[tuple[int, dict[str, Any]]]:
+    """Rows of several grid points: the unit of work shipped to an executor."""
+    return [(int(i), evaluate_point(spec, int(i))) for i in indices]

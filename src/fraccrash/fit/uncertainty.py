@@ -1,0 +1,137 @@
+"""Uncertainty of a fit: the Jacobian, the covariance and its warnings, and the profile likelihoods.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import optimize, stats
+
+from ..data import Dataset
+from .result import Profile
+from .space import RATIO_MAX, _Space
+
+PROFILE_THRESHOLD = float(stats.chi2.ppf(0.95, 1))
+"""Likelihood-ratio threshold of a 95% profile interval, chi2_1(0.95) = 3.84."""
+
+def _jacobian(fun, theta, lo, hi, f0) -> np.ndarray:
+    """Central differences in the coordinates (one-sided at a bound)."""
+    J = np.empty((f0.size, theta.size))
+    for j in range(theta.size):
+        h = 1e-6 * max(1.0, abs(theta[j]))
+        up, dn = theta.copy(), theta.copy()
+        up[j] = min(theta[j] + h, hi[j])
+        dn[j] = max(theta[j] - h, lo[j])
+        if up[j] == dn[j]:
+            J[:, j] = 0.0
+            continue
+        fu = fun(up) if up[j] != theta[j] else f0
+        fd = fun(dn) if dn[j] != theta[j] else f0
+        J[:, j] = (fu - fd) / (up[j] - dn[j])
+    return J
+
+
+def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: Dataset) -> np.ndarray | None:
+    if np.any(data.t <= 0):
+        warnings.append("the data point at t = 0 is fixed by the initial condition x(0) = 0 (eq. 9) and carries "
+                        "no information about the parameters; it is not counted in the degrees of freedom.")
+    if dof <= 0:
+        warnings.append(f"no degrees of freedom left (dof = {dof}): the fit interpolates the data and no "
+                        f"uncertainty can be estimated.")
+        return None
+    JtJ = J.T @ J
+    s = np.linalg.svd(J, compute_uv=False)
+    if s.size == 0 or s[-1] <= 1e-10 * s[0]:
+        warnings.append("the Jacobian is (nearly) rank-deficient: some parameter combination does not change the "
+                        "fit at all (not identifiable); standard errors are unreliable.")
+    return sse / dof * np.linalg.pinv(JtJ, rcond=1e-15)
+
+
+def _bound_warnings(space: _Space, theta: np.ndarray, warnings: list[str]) -> None:
+    vals = space.values(theta)
+    for j, c in enumerate(space.coords):
+        span = c.hi - c.lo
+        for side, b in (("lower", c.lo), ("upper", c.hi)):
+            if abs(theta[j] - b) <= 1e-6 * max(span, 1e-300):
+                if c.kind == "ratio":
+                    what = ("tau_f = 0 (the Kelvin-Voigt limit)" if side == "lower"
+                            else f"tau_f = {RATIO_MAX} tau_x (restriction 5: tau_f < tau_x)")
+                    warnings.append(f"{c.name} = {vals[c.name]:.4g} is at its {side} bound: {what}.")
+                else:
+                    bound = math.exp(b) if c.kind == "log" else b
+                    warnings.append(f"{c.name} = {vals[c.name]:.4g} is at its {side} bound {bound:g}: the optimum "
+                                    f"may lie beyond it and the standard error means little.")
+
+
+def _profile(residual, space: _Space, theta: np.ndarray, j: int, sse_min: float, n: int):
+    """Profile of coordinate j: 8 values on each side between the optimum and the bound."""
+    fracs = (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
+    others = [k for k in range(theta.size) if k != j]
+    pts: list[tuple[float, float]] = []
+    best = sse_min
+    nf = 0
+    floor = max(sse_min, 1e-30)
+    for bound in (space.lo[j], space.hi[j]):
+        warm = theta.copy()
+        for fr in fracs:
+            th_j = theta[j] + fr * (bound - theta[j])
+            if th_j == theta[j]:
+                continue
+            if others:
+                def sub(z, th_j=th_j):
+                    full = np.empty_like(theta)
+                    full[j] = th_j
+                    full[others] = z
+                    return residual(full)
+                r = optimize.least_squares(sub, warm[others], bounds=(space.lo[others], space.hi[others]),
+                                           method="trf", x_scale="jac", diff_step=1e-7, ftol=1e-10, xtol=1e-10,
+                                           max_nfev=50 * len(others))
+                nf += r.nfev
+                warm[others] = r.x
+                s = 2 * float(r.cost)
+            else:
+                full = theta.copy()
+                full[j] = th_j
+                res = residual(full)
+                s = float(res @ res)
+            best = min(best, s)
+            pts.append((th_j, s))
+            if n * math.log(max(s, floor) / floor) > 4 * PROFILE_THRESHOLD:
+                break
+    pts.append((theta[j], sse_min))
+    pts.sort()
+    c = space.coords[j]
+    nat = [(_natural(space, theta, j, th), s) for th, s in pts]
+    delta = [n * math.log(max(s, floor) / floor) for _, s in nat]
+    i0 = [k for k, (th, _) in enumerate(pts) if th == theta[j]][0]
+    ci = []
+    for rng in (range(i0, -1, -1), range(i0, len(pts))):
+        cross = None
+        prev = i0
+        for k in rng:
+            if delta[k] >= PROFILE_THRESHOLD:
+                a, b = nat[prev][0], nat[k][0]
+                da, db = delta[prev], delta[k]
+                cross = a + (PROFILE_THRESHOLD - da) * (b - a) / (db - da) if db != da else b
+                break
+            prev = k
+        ci.append(cross)
+    label = f"{c.name}/tau_x" if _profiles_ratio(space, j) else c.name
+    prof = Profile(name=label, values=tuple(v for v, _ in nat), sse=tuple(s for _, s in nat),
+                   delta=tuple(delta), ci95=(ci[0], ci[1]))
+    return prof, best, nf
+
+
+def _natural(space: _Space, theta: np.ndarray, j: int, th_j: float) -> float:
+    if _profiles_ratio(space, j):
+        return float(th_j)
+    full = theta.copy()
+    full[j] = th_j
+    return space.values(full)[space.free[j]]
+
+
+def _profiles_ratio(space: _Space, j: int) -> bool:
+    """tau_f fitted as r = tau_f/tau_x with tau_x free: its profile is that of the ratio."""
+    c = space.coords[j]
+    return c.kind == "ratio" and c.ref in space.free
