@@ -172,10 +172,16 @@ class PT2Scheme(Scheme):
     energy_tolerance = 1e-9
     supports_slider = True
 
-    def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True) -> None:
+    def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True, *, n_direct: int = 16,
+                 grade_theta: float = 0.1, grade_ratio: float = 1.3) -> None:
+        # the options of integrate_pt2, reachable through simulate(model, scheme=PT2Scheme(...))
         self.memory = memory
         self.soe_tol = soe_tol
         self.grade = grade
+        self.n_direct = n_direct
+        self.grade_theta = grade_theta
+        self.grade_ratio = grade_ratio
 
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:
-        return integrate_pt2(model, dt, t_end, memory=self.memory, soe_tol=self.soe_tol, grade=self.grade)
+        return integrate_pt2(model, dt, t_end, memory=self.memory, soe_tol=self.soe_tol, grade=self.grade,
+                             n_direct=self.n_direct, grade_theta=self.grade_theta, grade_ratio=self.grade_ratio)
