@@ -47,15 +47,15 @@ def test_linear_and_log_axes_hold_the_closed_form_values():
 @pytest.mark.parametrize("text", ["friction.mu", "friction.mu=0:1", "friction.mu=a:1:3", "friction.mu=0:1:0",
                                   "friction.mu=0:1:2.5", "friction.mu=0:inf:3", "friction.mu=0:1:1"])
 def test_bad_vary_syntax_is_an_input_error(text):
-    with pytest.raises(InputError, match="--vary"):
+    with pytest.raises(InputError, match="^vary: "):
         atlas.parse_vary(text)
 
 
 def test_spec_rejects_unknown_repeated_and_too_many_parameters(two_rod):
-    bad = [(["nope.alpha=0:1:2"], [], "--vary"), (["friction.mu=0:1:2", "friction.mu=1:2:2"], [], "repeated"),
+    bad = [(["nope.alpha=0:1:2"], [], "^vary: "), (["friction.mu=0:1:2", "friction.mu=1:2:2"], [], "repeated"),
            (["short.gap=0:1:2"], [], "short.gap has no effect: rod 'short' is engaged by engage_time"),
            ([f"{n}=0.1:0.2:2" for n in ("long.alpha", "short.alpha", "long.eps", "short.eps")], [], "1 to 3"),
-           (["friction.mu=0:1:2"], ["long.alpha"], "--log"), (["friction.mu=0:1:2"], ["friction.mu"], "START")]
+           (["friction.mu=0:1:2"], ["long.alpha"], "^log: "), (["friction.mu=0:1:2"], ["friction.mu"], "START")]
     for vary, log, match in bad:
         with pytest.raises(InputError, match=match):
             atlas.make_spec(two_rod, vary, log)
@@ -211,7 +211,7 @@ def test_unreachable_scheduler_is_an_input_error():
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    with pytest.raises(InputError, match="--scheduler: no Dask scheduler answers at"):
+    with pytest.raises(InputError, match="^scheduler: no Dask scheduler answers at"):
         executor.make_executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
 
 

@@ -148,10 +148,10 @@ def test_iso_mme_ambiguous_and_missing_vehicle_channel(tmp_path):
     two = _iso(tmp_path / "two", [("10VEHCCG0000ACXA", "g", -0.02, vals, []),
                                   ("10VEHCCG0000ACXC", "g", -0.02, vals, [])])
     with pytest.raises(InputError,
-                       match="several vehicle structure longitudinal acceleration channels at the CG.*--channel"):
+                       match="several vehicle structure longitudinal acceleration channels at the CG.*`channel`"):
         read_pulse(two)
     none = _iso(tmp_path / "none", [("11HEAD0000H3ACXA", "g", -0.02, vals, [])])
-    with pytest.raises(InputError, match="no vehicle structure longitudinal acceleration channel.*--channel"):
+    with pytest.raises(InputError, match="no vehicle structure longitudinal acceleration channel.*`channel`"):
         read_pulse(none)
 
 
@@ -203,7 +203,7 @@ def test_nhtsa_xy_with_unit_argument_and_from_ev5_header(tmp_path):
     t = np.arange(-200, 1500) / FS
     a = _half_sine(t)
     f = _xy(tmp_path / "v01234.007", t, a / G0)
-    with pytest.raises(InputError, match="--unit"):
+    with pytest.raises(InputError, match="`unit`"):
         read_pulse(f)
     p = read_pulse(f, unit="g")
     assert p.fmt == "nhtsa-xy" and p.quantity == "acceleration"
@@ -291,5 +291,5 @@ def test_time_zero_rules(tmp_path):
     assert p.t[p.i0] == 0.0 and p.offset_samples == 100
     assert metrics_of(p).max_crush_m == pytest.approx(metrics_of(process(read_pulse(shifted), v0=15.0,
                                                                           cfc=None)).max_crush_m, rel=1e-9)
-    with pytest.raises(InputError, match="--t0"):
+    with pytest.raises(InputError, match="^t0: "):
         process(read_pulse(early), v0=15.0, t0=5.0)

@@ -68,10 +68,10 @@ def test_missing_file_and_options_that_do_not_apply(tmp_path):
     _raises(tmp_path / "nope.csv", "file not found")
     csv = _good_csv(tmp_path)
     # a CSV's unit goes with the column it names, so --unit alone is refused
-    assert _raises(csv, "gives the unit of --value-column: name the column too", unit="g").field == "--unit"
-    assert _raises(csv, "only for ISO-MME", channel=CODE).field == "--channel"
+    assert _raises(csv, "gives the unit of `value_column`: name the column too", unit="g").field == "unit"
+    assert _raises(csv, "only for ISO-MME", channel=CODE).field == "channel"
     iso = _iso(tmp_path / "iso")
-    assert _raises(iso, "an ISO-MME channel states its unit", unit="g").field == "--unit"
+    assert _raises(iso, "an ISO-MME channel states its unit", unit="g").field == "unit"
 
 
 # -- CSV ------------------------------------------------------------------------------------------------
@@ -162,7 +162,7 @@ def test_iso_folder_rules(tmp_path):
 def test_iso_channel_option_rules(tmp_path):
     folder = _iso(tmp_path / "t")
     data = folder / "Channel" / "T1.001"
-    assert _raises(data, f"holds {CODE}, not 10VEHCCG0000ACY0", channel="10VEHCCG0000ACY0").field == "--channel"
+    assert _raises(data, f"holds {CODE}, not 10VEHCCG0000ACY0", channel="10VEHCCG0000ACY0").field == "channel"
     assert read_pulse(data, channel=CODE).channel == CODE
 
 
@@ -182,8 +182,8 @@ def test_xy_rules(tmp_path):
     assert _raises(_xy(tmp_path, ["0.0\t1\n0.1\tnan\n"]), "not a finite number").field == "line 2, value"
     assert _raises(_xy(tmp_path, ["0.0\t1\n0.1\t2\n"]), "at least 3 samples").field == "time"
     f = _xy(tmp_path)
-    assert _raises(f, "carries no unit").field == "--unit"
-    assert _raises(f, "unknown unit", named=False, unit="parsec").field == "--unit"   # the argument's rule
+    assert _raises(f, "carries no unit").field == "unit"
+    assert _raises(f, "unknown unit", named=False, unit="parsec").field == "unit"   # the argument's rule
 
 
 def test_xy_unit_from_an_ev5_header(tmp_path):

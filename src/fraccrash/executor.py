@@ -65,17 +65,17 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
     workers need fraccrash installed; each runs a batch per thread.
     """
     if workers is not None and scheduler is not None:
-        raise InputError("--workers", "give --workers (local processes) or --scheduler (Dask), not both")
+        raise InputError("workers", "give `workers` (local processes) or `scheduler` (Dask), not both")
     if scheduler is not None:
         check_scheduler_address(scheduler, probe_timeout=min(connect_timeout, 3.0))
         try:
             from distributed import Client
         except ImportError:
-            raise InputError("--scheduler", "needs Dask: pip install 'fraccrash[dask]'") from None
+            raise InputError("scheduler", "needs Dask: pip install 'fraccrash[dask]'") from None
         try:
             client = Client(scheduler, timeout=connect_timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:  # unreachable, or not an address
-            raise InputError("--scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}") from None
+            raise InputError("scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}") from None
         slots = sum(client.nthreads().values())  # threads per worker, summed
         executor = client.get_executor(pure=False)
 
@@ -86,7 +86,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
         return ExecutorHandle(executor, max(1, slots), f"Dask cluster at {scheduler}, {slots} threads", close)
     if workers is not None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise InputError("--workers", f"must be a whole number >= 1, got {workers!r}")
+            raise InputError("workers", f"must be a whole number >= 1, got {workers!r}")
         import multiprocessing
 
         pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
@@ -111,11 +111,11 @@ def check_scheduler_address(address: str, probe_timeout: float | None = 3.0) -> 
     """
     m = _SCHEDULER_RE.match(address.strip()) if isinstance(address, str) else None
     if not m:
-        raise InputError("--scheduler", f"must be a Dask scheduler address [tcp://]HOST:PORT (e.g. "
+        raise InputError("scheduler", f"must be a Dask scheduler address [tcp://]HOST:PORT (e.g. "
                          f"tcp://127.0.0.1:8786), got {address!r}")
     host, port = m.group(2).strip("[]"), int(m.group(3))
     if not 0 < port < 65536:
-        raise InputError("--scheduler", f"port must be in 1..65535, got {port}")
+        raise InputError("scheduler", f"port must be in 1..65535, got {port}")
     if probe_timeout is None:
         return
     import socket
@@ -124,7 +124,7 @@ def check_scheduler_address(address: str, probe_timeout: float | None = 3.0) -> 
         socket.create_connection((host, port), timeout=probe_timeout).close()
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
-        raise InputError("--scheduler", f"no Dask scheduler answers at {address} ({reason})") from None
+        raise InputError("scheduler", f"no Dask scheduler answers at {address} ({reason})") from None
 
 
 def _exit_with_parent(parent: int) -> None:

@@ -100,6 +100,21 @@ class Friction:
             raise InputError("friction.active", f"must be one of {', '.join(FRICTION_MODES)}, got {self.active!r}")
 
 
+def check_settings(t_end: float, dt: float, unit: str = "") -> tuple[float, float]:
+    """The rule of the run settings, t_end > 0 and 0 < dt < t_end, with the values as floats.
+
+    ``unit`` is appended to the values quoted in a message (a model file checks its own values first,
+    in seconds for an SI file).
+    """
+    t_end = check_finite("simulation.t_end", t_end)
+    dt = check_finite("simulation.dt", dt)
+    if t_end <= 0:
+        raise InputError("simulation.t_end", f"must be > 0, got {t_end:g}{unit}")
+    if not 0 < dt < t_end:
+        raise InputError("simulation.dt", f"must satisfy 0 < dt < t_end, got dt={dt:g}{unit}, t_end={t_end:g}{unit}")
+    return t_end, dt
+
+
 @dataclass(frozen=True)
 class Simulation:
     """Default run settings stored in a model file (overridable per call)."""
@@ -112,14 +127,16 @@ class Simulation:
     """Scheme name; ``None`` means the library default."""
 
     def __post_init__(self) -> None:
-        t_end = check_finite("simulation.t_end", self.t_end)
-        dt = check_finite("simulation.dt", self.dt)
-        if t_end <= 0:
-            raise InputError("simulation.t_end", f"must be > 0, got {t_end:g}")
-        if not 0 < dt < t_end:
-            raise InputError("simulation.dt", f"must satisfy 0 < dt < t_end, got dt={dt:g}, t_end={t_end:g}")
-        if self.scheme is not None and not isinstance(self.scheme, str):
-            raise InputError("simulation.scheme", f"must be a string, got {self.scheme!r}")
+        t_end, dt = check_settings(self.t_end, self.dt)
+        if self.scheme is not None:
+            if not isinstance(self.scheme, str):
+                raise InputError("simulation.scheme", f"must be a string, got {self.scheme!r}")
+            from .schemes import get_scheme  # the registry's rule, named as this field
+
+            try:
+                get_scheme(self.scheme)
+            except InputError as exc:
+                raise InputError("simulation.scheme", exc.rule) from None
         object.__setattr__(self, "t_end", t_end)
         object.__setattr__(self, "dt", dt)
 
@@ -148,6 +165,23 @@ class Model:
         if dup:
             raise InputError("rods.name", f"must be unique, repeated: {', '.join(sorted(dup))}")
         check_column_names(names)
+
+    def check_engagement(self, t_end: float, field: str = "t_end") -> None:
+        """Raise :class:`InputError` unless every rod's ``engage_time`` is before ``t_end`` (dimensionless;
+        the message quotes seconds for an SI model): a rod engaged after the run would have no effect.
+
+        Parameters
+        ----------
+        t_end
+            The run's final time (dimensionless).
+        field
+            How the message names ``t_end`` (``simulation.t_end`` for a model file's own setting).
+        """
+        ts, unit = (self.units.time, " s") if self.units is not None else (1.0, "")
+        for r in self.rods:
+            if r.engage_time is not None and r.engage_time >= t_end:
+                raise InputError(f"{r.name}.engage_time", f"must be < {field}, got {r.engage_time * ts:g}{unit} >= "
+                                 f"{t_end * ts:g}{unit}")
 
     def rod(self, name: str) -> Rod:
         """The rod called ``name``."""

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .model import FRICTION_MODES, Friction, Model, Rod, Simulation
+from .model import Friction, Model, Rod, Simulation, check_settings
 from .rheology import check_finite, validate_law
 from .units import SIUnits
 
@@ -63,26 +63,11 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
     sim_t = _table(data, "simulation", required=True)
     _check_keys("simulation", sim_t, _SIM)
     tscale = units.time if units else 1.0
-    u = " s" if units else ""
-    t_end_file = _num("simulation.t_end", sim_t["t_end"])
-    dt_file = _num("simulation.dt", sim_t["dt"])
-    # checked in the file's units, so that an SI file's errors quote its own values
-    if t_end_file <= 0:
-        raise InputError("simulation.t_end", f"must be > 0, got {t_end_file:g}{u}")
-    if not 0 < dt_file < t_end_file:
-        raise InputError("simulation.dt", f"must satisfy 0 < dt < t_end, got dt={dt_file:g}{u}, "
-                         f"t_end={t_end_file:g}{u}")
+    # checked in the file's units first, so that an SI file's errors quote its own values
+    t_end_file, dt_file = check_settings(sim_t["t_end"], sim_t["dt"], " s" if units else "")
     t_end = t_end_file / tscale
     dt = dt_file / tscale
-    scheme = sim_t.get("scheme")
-    if scheme is not None and not isinstance(scheme, str):
-        raise InputError("simulation.scheme", f"must be a string, got {scheme!r}")
-    if scheme is not None:
-        from .schemes import SCHEMES
-
-        if scheme not in SCHEMES:
-            raise InputError("simulation.scheme", f"unknown scheme {scheme!r} (one of {', '.join(sorted(SCHEMES))})")
-    simulation = Simulation(t_end=t_end, dt=dt, scheme=scheme)
+    simulation = Simulation(t_end=t_end, dt=dt, scheme=sim_t.get("scheme"))
 
     rods_t = data.get("rods")
     if rods_t is None:
@@ -98,19 +83,12 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
         if not isinstance(fr_t, dict):
             raise InputError("friction", "must be a table ([friction])")
         _check_keys("friction", fr_t, _FRICTION)
-        active = fr_t.get("active", "after-approach")
-        if not isinstance(active, str) or active not in FRICTION_MODES:
-            raise InputError("friction.active", f"must be one of {', '.join(FRICTION_MODES)}, got {active!r}")
-        mu = _num("friction.mu", fr_t["mu"])
-        if active == "never" and mu != 0:
-            raise InputError("friction.mu", f"has no effect with active = \"never\" (got mu = {mu:g}): "
+        friction = Friction(mu=_num("friction.mu", fr_t["mu"]), active=fr_t.get("active", "after-approach"))
+        if friction.active == "never" and friction.mu != 0:
+            raise InputError("friction.mu", f"has no effect with active = \"never\" (got mu = {friction.mu:g}): "
                              "set active to after-approach or always, or remove the [friction] table")
-        friction = Friction(mu=mu, active=active)
     model = Model(rods=rods, friction=friction, simulation=simulation, units=units, name=name)
-    for r in model.rods:
-        if r.engage_time is not None and r.engage_time >= simulation.t_end:
-            raise InputError(f"{r.name}.engage_time", f"must be < simulation.t_end, got "
-                             f"{r.engage_time * tscale:g}{u} >= {t_end_file:g}{u}")
+    model.check_engagement(simulation.t_end, "simulation.t_end")
     return model
 
 

@@ -6,32 +6,42 @@ from .errors import InputError
 from .events import classify
 from .model import Model, Simulation
 from .result import SimulationResult, phase_labels
-from .schemes import get_scheme
+from .schemes import Scheme, check_slider_support, get_scheme
 
 
-def simulate(model: Model, *, scheme: str | None = None, dt: float | None = None,
+def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
              t_end: float | None = None) -> SimulationResult:
     """Simulate the impact of ``model``.
 
-    Keyword arguments override the model file's ``[simulation]`` settings; ``scheme=None`` takes the
-    model file's scheme, else the library default. Times are dimensionless. The run stops at ``t_end``
-    or when the impact ends (capture or separation), whichever comes first. The physics invariants are
-    checked on every run (``result.invariants``); a violation is stated in ``result.status`` and in
-    the summary, never hidden.
+    The run stops at ``t_end`` or when the impact ends (capture or separation), whichever comes first.
+    The physics invariants are checked on the run (``result.invariants``, computed when first asked
+    for); a violation is stated in ``result.message`` and in the summary, never hidden.
+
+    Parameters
+    ----------
+    model
+        The model (section 2 of the paper).
+    scheme
+        The method, as :func:`scipy.integrate.solve_ivp` takes one: a registered name (``"pt2"``,
+        ``"gl"``, ``"paper"``), a configured scheme such as ``PT2Scheme(memory="direct")``, or a
+        :class:`~fraccrash.schemes.Scheme` subclass. None: the model file's scheme, else the default.
+    dt
+        Time step (dimensionless); None: the model file's.
+    t_end
+        Final time (dimensionless); None: the model file's.
+
+    Returns
+    -------
+    SimulationResult
+        The immutable result: trajectory, forces, events, script, status.
     """
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
     sim = model.simulation
-    settings = Simulation(t_end=sim.t_end if t_end is None else t_end, dt=sim.dt if dt is None else dt,
-                          scheme=scheme if scheme is not None else sim.scheme)
-    for r in model.rods:
-        if r.engage_time is not None and r.engage_time >= settings.t_end:
-            raise InputError(f"{r.name}.engage_time", "must be < t_end")
-    method = get_scheme(settings.scheme)
-    for r in model.rods:
-        if r.has_slider and not method.supports_slider:
-            raise InputError(f"{r.name}.yield_force", f"scheme {method.name!r} has no plastic slider; use scheme "
-                             "'pt2' (the default) for rods that yield, or remove yield_force")
+    settings = Simulation(t_end=sim.t_end if t_end is None else t_end, dt=sim.dt if dt is None else dt)
+    model.check_engagement(settings.t_end)
+    method = get_scheme(scheme if scheme is not None else sim.scheme)
+    check_slider_support(method, [r.name for r in model.rods if r.has_slider])
     raw = method.integrate(model, settings.dt, settings.t_end)
     names = tuple(r.name for r in model.rods)
     return SimulationResult(scheme=method.name, dt=settings.dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,

@@ -128,7 +128,7 @@ def test_atlas_varies_a_yield_force_and_refuses_gl():
     plain = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0),), simulation=Simulation(1.0, 1e-3))
     spec = make_spec(plain, ["a.yield_force=1:2:3"])
     assert spec.axes[0].name == "a.yield_force"
-    with pytest.raises(InputError, match="--scheme.*plastic slider"):
+    with pytest.raises(InputError, match="^a.yield_force: scheme .gl. has no plastic slider"):
         make_spec(plain, ["a.yield_force=1:2:3"], scheme="gl")
 
 

@@ -78,7 +78,7 @@ def test_structure_channel_choice(tmp_path):
     two = _folder(tmp_path / "b", _files(dummy + [(STRUCTURE, list(PULSE), []),
                                                   ("10FORALERE00ACXP", list(PULSE), [])]))
     with pytest.raises(InputError, match="none at the CG: 10FORALERE00ACXP, 10FORARIRE00ACXP; choose one with "
-                                         "--channel"):
+                                         "`channel`"):
         read_pulse(two)
     assert read_pulse(two, channel="10FORALE????ACX?").channel == "10FORALERE00ACXP"
     cg = _folder(tmp_path / "c", _files([(STRUCTURE, list(PULSE), []), ("10VEHCCG0000ACXD", list(PULSE), []),

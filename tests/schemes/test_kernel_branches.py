@@ -11,7 +11,7 @@ import pytest
 from references.hybrid_ode import reference_solution
 
 import fraccrash as fc
-from fraccrash.schemes.pt2 import integrate_pt2
+from fraccrash.schemes import PT2Scheme
 
 MU = 2.0
 
@@ -53,7 +53,7 @@ def test_pt2_node_buffer_retry_still_meets_the_exact_solution():
     rods = [dict(eps=1.0, tau_x=75.575, tau_f=1e-6, gap=0.0)]
     ref = reference_solution(rods, 5.0, "after-approach", 0.3, method="Radau", rtol=1e-11, atol=1e-13)
     m = fc.Model(rods=(fc.Rod("r", 1.0, 75.575, 1e-6, 1.0, gap=0.0),), friction=fc.Friction(5.0, "after-approach"))
-    raw = integrate_pt2(m, 1e-3, 0.3, grade_ratio=1.01)
+    raw = fc.simulate(m, scheme=PT2Scheme(grade_ratio=1.01), dt=1e-3, t_end=0.3)
     assert raw.t.size > 300 + 2 + 256 + 64 and raw.status == "impact ended: capture"
     k = raw.t < ref.first("capture")
     # measured: x 4.3e-8, capture time 1.6e-5 (default grading: 1.8e-6 and 5.3e-5)

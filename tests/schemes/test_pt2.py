@@ -128,11 +128,12 @@ def test_two_rod_fractional_self_convergence():
 
 def test_soe_memory_matches_direct_sums():
     m = fraccrash.load_model(EXAMPLES / "paper-two-rod-fractional.toml")
-    fast = integrate_pt2(m, 2e-4, 0.151, memory="soe", soe_tol=1e-12)
-    exact = integrate_pt2(m, 2e-4, 0.151, memory="direct")
+    # the options through the public path: a configured scheme object, as solve_ivp takes a method
+    fast = fraccrash.simulate(m, scheme=PT2Scheme(memory="soe", soe_tol=1e-12), dt=2e-4, t_end=0.151)
+    exact = fraccrash.simulate(m, scheme=PT2Scheme(memory="direct"), dt=2e-4, t_end=0.151)
     assert fast.t.shape == exact.t.shape and np.max(np.abs(fast.t - exact.t)) < 1e-12
     assert np.max(np.abs(fast.x - exact.x)) < 1e-12
-    loose = integrate_pt2(m, 2e-4, 0.151, memory="soe", soe_tol=1e-6)
+    loose = fraccrash.simulate(m, scheme=PT2Scheme(soe_tol=1e-6), dt=2e-4, t_end=0.151)
     err = np.max(np.abs(loose.x - exact.x))
     assert 1e-16 < err < 1e-7  # the tolerance controls the memory error
 

@@ -87,7 +87,7 @@ def run_atlas(spec: AtlasSpec, out: str | Path, *, executor: ExecutorHandle | No
     """
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or batch_size < 1):
-        raise InputError("--batch-size", f"must be a whole number >= 1, got {batch_size!r}")
+        raise InputError("batch_size", f"must be a whole number >= 1, got {batch_size!r}")
     handle = executor or make_executor()
     store = AtlasStore(out, spec)
     store.open()

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..events import EventKind
 from ..model import Model, Simulation, available_memory, check_run_memory, format_bytes
-from ..schemes import DEFAULT_SCHEME, get_scheme
+from ..schemes import DEFAULT_SCHEME, check_slider_support, get_scheme
 from ..simulate import simulate
 from .store import FORMAT
 
@@ -48,6 +48,31 @@ class Axis:
     log: bool = False
     """Geometric instead of arithmetic spacing (start and stop > 0)."""
 
+    def __post_init__(self) -> None:
+        # the rules of an axis, whether it was built by hand or parsed from NAME=START:STOP:COUNT
+        name = self.name
+        if not isinstance(name, str) or not name:
+            raise InputError("vary", f"an axis needs a dotted parameter name, got {name!r}")
+        if any(isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))
+               for v in (self.start, self.stop)):
+            raise InputError("vary", f"{name}: START and STOP must be numbers, got {self.start!r}:{self.stop!r}")
+        start, stop = float(self.start), float(self.stop)
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            raise InputError("vary", f"{name}: START and STOP must be finite, got {start:g}:{stop:g}")
+        count = self.count
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)):
+            raise InputError("vary", f"{name}: COUNT must be a whole number, got {count!r}")
+        if count < 1:
+            raise InputError("vary", f"{name}: COUNT must be >= 1, got {count}")
+        if count == 1 and start != stop:
+            raise InputError("vary", f"{name}: COUNT 1 needs START = STOP, got {start:g}:{stop:g}")
+        if self.log and not (start > 0 and stop > 0):
+            raise InputError("log", f"{name}: log spacing needs START and STOP > 0, got {start:g}:{stop:g}")
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "stop", stop)
+        object.__setattr__(self, "count", int(count))
+        object.__setattr__(self, "log", bool(self.log))
+
     def values(self) -> np.ndarray:
         """The grid values along this axis."""
         if self.log:
@@ -60,30 +85,33 @@ class Axis:
 
 
 def parse_vary(text: str, log: bool = False) -> Axis:
-    """Parse ``NAME=START:STOP:COUNT`` (the ``--vary`` syntax) into an :class:`Axis`.
+    """Parse ``NAME=START:STOP:COUNT`` into an :class:`Axis` (which checks the numbers).
 
     Only the syntax and the numbers are checked here; :func:`make_spec` checks the name against a model.
+
+    Parameters
+    ----------
+    text
+        ``NAME=START:STOP:COUNT``, e.g. ``friction.mu=0:10:21``.
+    log
+        Geometric spacing (START and STOP > 0).
+
+    Returns
+    -------
+    Axis
     """
     m = _SPEC_RE.match(text) if isinstance(text, str) else None
     if not m:
-        raise InputError("--vary", f"expected NAME=START:STOP:COUNT (e.g. friction.mu=0:10:21), got {text!r}")
+        raise InputError("vary", f"expected NAME=START:STOP:COUNT (e.g. friction.mu=0:10:21), got {text!r}")
     name, a, b, c = m.groups()
     try:
         start, stop = float(a), float(b)
     except ValueError:
-        raise InputError("--vary", f"{name}: START and STOP must be numbers, got {a!r}:{b!r}") from None
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise InputError("--vary", f"{name}: START and STOP must be finite, got {a.strip()}:{b.strip()}")
+        raise InputError("vary", f"{name}: START and STOP must be numbers, got {a!r}:{b!r}") from None
     try:
         count = int(c)
     except ValueError:
-        raise InputError("--vary", f"{name}: COUNT must be a whole number, got {c!r}") from None
-    if count < 1:
-        raise InputError("--vary", f"{name}: COUNT must be >= 1, got {count}")
-    if count == 1 and start != stop:
-        raise InputError("--vary", f"{name}: COUNT 1 needs START = STOP, got {start:g}:{stop:g}")
-    if log and not (start > 0 and stop > 0):
-        raise InputError("--log", f"{name}: log spacing needs START and STOP > 0, got {start:g}:{stop:g}")
+        raise InputError("vary", f"{name}: COUNT must be a whole number, got {c!r}") from None
     return Axis(name=name, start=start, stop=stop, count=count, log=log)
 
 
@@ -166,28 +194,27 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
     log = set(log)
     if not 1 <= len(vary) <= MAX_AXES:
-        raise InputError("--vary", f"give 1 to {MAX_AXES} parameters to vary, got {len(vary)}")
+        raise InputError("vary", f"give 1 to {MAX_AXES} parameters to vary, got {len(vary)}")
     axes = []
     for v in vary:
-        if isinstance(v, Axis):
-            # re-parsed so that an Axis built by hand gets the same checks as the --vary text
-            axes.append(parse_vary(f"{v.name}={v.start!r}:{v.stop!r}:{v.count}", log=v.log or v.name in log))
+        if isinstance(v, Axis):  # checked when it was built; log may be asked for here too
+            axes.append(dataclasses.replace(v, log=True) if v.name in log and not v.log else v)
         else:
             m = _SPEC_RE.match(v) if isinstance(v, str) else None
             axes.append(parse_vary(v, log=bool(m) and m.group(1) in log))
     names = [a.name for a in axes]
     for n in names:  # the rule fit's free names follow too: a name with no effect is an error
         try:
-            model.check_effective(n, "--vary")
+            model.check_effective(n, "vary")
         except InputError as exc:
-            raise InputError("--vary", f"{exc.rule} (parameters of this model: "
+            raise InputError("vary", f"{exc.rule} (parameters of this model: "
                              f"{', '.join(model.parameter_names())})") from None
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise InputError("--vary", f"each parameter may be varied once, repeated: {', '.join(dup)}")
+        raise InputError("vary", f"each parameter may be varied once, repeated: {', '.join(dup)}")
     for n in sorted(log):
         if n not in names:
-            raise InputError("--log", f"{n!r} is not one of the varied parameters ({', '.join(names)})")
+            raise InputError("log", f"{n!r} is not one of the varied parameters ({', '.join(names)})")
     sim = model.simulation
     settings_dt = sim.dt if dt is None else dt
     settings_t_end = sim.t_end if t_end is None else t_end
@@ -195,15 +222,13 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt")
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     name = method.name
-    slider = [r.name for r in model.rods if r.has_slider] + [n for n in names if n.endswith(".yield_force")]
-    if slider and not method.supports_slider:
-        raise InputError("--scheme", f"scheme {name!r} has no plastic slider ({slider[0].split('.')[0]} yields): "
-                         "use pt2")
+    check_slider_support(method, [r.name for r in model.rods if r.has_slider]
+                         + [n.split(".")[0] for n in names if n.endswith(".yield_force")])
     size = math.prod(a.count for a in axes)
     need = size * _ROW_BYTES * (len(model.rods) * 2 + 12 + len(axes))
     have = available_memory()
     if have is not None and need > have:
-        raise InputError("--vary", f"a grid of {size:.3g} points needs about {format_bytes(need)} of memory for "
+        raise InputError("vary", f"a grid of {size:.3g} points needs about {format_bytes(need)} of memory for "
                          f"its rows and {format_bytes(have)} is available: use fewer points")
     return AtlasSpec(model=model, axes=tuple(axes), scheme=name or DEFAULT_SCHEME, dt=float(settings_dt),
                      t_end=float(settings_t_end))

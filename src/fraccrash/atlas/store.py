@@ -90,27 +90,27 @@ class AtlasStore:
         """Raise :class:`InputError` if the directory cannot hold this atlas. Writes nothing."""
         d = self.dir
         if d.exists() and not d.is_dir():
-            raise InputError("--out", f"{d} exists and is not a directory")
+            raise InputError("out", f"{d} exists and is not a directory")
         if not d.exists():
             return
         mpath = d / MANIFEST
         if not mpath.exists():
             if any(p.name != LOCK for p in d.iterdir()):
-                raise InputError("--out", f"{d} is not empty and holds no atlas ({MANIFEST} missing); "
+                raise InputError("out", f"{d} is not empty and holds no atlas ({MANIFEST} missing); "
                                           "give a new or empty directory")
             return
         try:
             stored = json.loads(mpath.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
-            raise InputError("--out", f"{mpath} is unreadable ({exc.__class__.__name__})") from None
+            raise InputError("out", f"{mpath} is unreadable ({exc.__class__.__name__})") from None
         wanted = self._wanted_manifest()
         if not isinstance(stored, dict) or stored.get("format") != FORMAT:
-            raise InputError("--out", f"{mpath} is not a {FORMAT} manifest")
+            raise InputError("out", f"{mpath} is not a {FORMAT} manifest")
         diff = [k for k in wanted if k not in ("format", "fraccrash") and stored.get(k) != wanted[k]]
         if diff:
-            raise InputError("--out", f"{d} holds an atlas made with different arguments ({', '.join(diff)} "
-                                      "differ); resuming needs the same model, --vary, --log, --scheme, --dt "
-                                      "and --t-end: use another directory or delete this one")
+            raise InputError("out", f"{d} holds an atlas made with different arguments ({', '.join(diff)} "
+                                      "differ); resuming needs the same model, `vary`, `log`, `scheme`, `dt` "
+                                      "and `t_end`: use another directory or delete this one")
 
     def open(self) -> None:
         """Create or reopen the directory, take the lock and load the rows already on disk."""
@@ -126,7 +126,7 @@ class AtlasStore:
         except OSError:
             os.close(self._lock_fd)
             self._lock_fd = None
-            raise InputError("--out", f"{self.dir} is in use by another atlas run") from None
+            raise InputError("out", f"{self.dir} is in use by another atlas run") from None
         mpath = self.dir / MANIFEST
         if not mpath.exists():
             manifest = self._wanted_manifest() | {"fraccrash": __version__}
@@ -154,7 +154,7 @@ class AtlasStore:
         lines = data.decode("utf-8").splitlines()
         header = next(csv.reader([lines[0]]))
         if header != self.header:
-            raise InputError("--out", f"{path} has other columns than this atlas; delete the directory")
+            raise InputError("out", f"{path} has other columns than this atlas; delete the directory")
         width = len(self.header)
         for lineno, cells in enumerate(csv.reader(lines[1:]), start=2):
             try:
@@ -163,7 +163,7 @@ class AtlasStore:
             except (ValueError, IndexError):
                 ok = False
             if not ok:
-                raise InputError("--out", f"{path} line {lineno} is damaged; delete that line to resume")
+                raise InputError("out", f"{path} line {lineno} is damaged; delete that line to resume")
             if self.cells[index] is None:  # the first copy wins; a duplicate cannot differ (same inputs)
                 self.cells[index] = cells[1:]
                 self.done += 1

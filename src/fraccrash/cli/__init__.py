@@ -11,6 +11,7 @@ output written; the library itself prints nothing.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import warnings
 
@@ -24,6 +25,29 @@ from . import simulate as _simulate
 
 COMMANDS = [_simulate, _compare, _atlas, _pulse, _fit, _compare_models, _reproduce]
 """Subcommand modules, in help order."""
+
+
+FLAGS = {"vary": "--vary", "log": "--log", "free": "--free", "bounds": "--bound", "starts": "--starts",
+         "workers": "--workers", "scheduler": "--scheduler", "batch_size": "--batch-size", "out": "--out",
+         "cfc": "--cfc", "window": "--window", "channel": "--channel", "unit": "--unit", "time_unit": "--time-unit",
+         "time_column": "--time-column", "value_column": "--value-column", "v0": "--v0", "mass": "--mass",
+         "on": "--on", "t0": "--t0", "scheme": "--scheme", "dt": "--dt", "t_end": "--t-end"}
+"""The library's argument names and the flags that set them: library errors name the argument (a field
+``free``, or the name in backquotes in a rule's text); the command line names the flag instead."""
+
+_ARGUMENT = re.compile(r"`(\w+)`")
+
+
+def flag_message(exc) -> str:
+    """A library :class:`~fraccrash.errors.InputError` as the command line says it: one line, with the
+    library's argument names replaced by the flags that set them."""
+    head, sep, rest = exc.field.partition(" ")
+    field = FLAGS.get(head, head) + sep + rest
+    rule = _ARGUMENT.sub(lambda m: FLAGS.get(m.group(1), m.group(1)), exc.rule)
+    text = f"{field}: {rule}" if field else rule
+    if exc.source:
+        text = f"{exc.source}: {text}"
+    return " ".join(text.split())
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.filterwarnings("ignore", r"(overflow|invalid value|divide by zero) encountered", RuntimeWarning)
             return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"fraccrash: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print(f"fraccrash: error: {flag_message(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("fraccrash: interrupted", file=sys.stderr)

@@ -340,8 +340,9 @@ def check_scheme(name: str | None, flag: str = "--scheme") -> str | None:
     """A scheme flag names a registered scheme (the error names the flag); None passes (the default)."""
     if name is None:
         return None
-    from ..schemes import SCHEMES
+    from ..schemes import get_scheme
 
-    if name not in SCHEMES:
-        raise InputError(flag, f"unknown scheme {name!r} (one of {', '.join(sorted(SCHEMES))})")
-    return name
+    try:
+        return get_scheme(name).name
+    except InputError as exc:
+        raise InputError(flag, exc.rule) from None

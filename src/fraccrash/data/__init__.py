@@ -97,10 +97,10 @@ class Dataset:
     def select(self, t0: float, t1: float) -> Dataset:
         """The points with t0 <= t <= t1 (dimensionless), as a new dataset."""
         if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
-            raise InputError("--window", f"must be T0:T1 with finite T0 <= T1, got {t0:g}:{t1:g}")
+            raise InputError("window", f"must be T0:T1 with finite T0 <= T1, got {t0:g}:{t1:g}")
         keep = (self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12)
         if not keep.any():
-            raise InputError("--window", f"no data point in [{t0:g}, {t1:g}]", self.source)
+            raise InputError("window", f"no data point in [{t0:g}, {t1:g}]", self.source)
         return Dataset(self.t[keep], self.x[keep], self.source, self.units, (t0, t1), self.quantity)
 
     def merged(self, other: Dataset, source: str | None = None) -> Dataset:

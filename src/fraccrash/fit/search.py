@@ -58,7 +58,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError("seed", f"must be a whole number >= 0, got {seed!r}")
     if not isinstance(starts, int) or starts < 1:
-        raise InputError("--starts", f"must be an integer >= 1, got {starts!r}")
+        raise InputError("starts", f"must be an integer >= 1, got {starts!r}")
     space = _Space(model, data, free, bounds)
     n, p = len(data), len(space.free)
     if n < p:

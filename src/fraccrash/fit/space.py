@@ -50,26 +50,26 @@ class _Space:
         names = model.parameter_names()
         free = list(free)
         if not free:
-            raise InputError("--free", "give at least one free parameter")
+            raise InputError("free", "give at least one free parameter")
         seen = set()
         for name in free:
             if name in seen:
-                raise InputError("--free", f"{name} given twice")
+                raise InputError("free", f"{name} given twice")
             seen.add(name)
-            if name not in names:  # the rule atlas's --vary follows too: a name with no effect is an error
+            if name not in names:  # the rule atlas's `vary` follows too: a name with no effect is an error
                 try:
-                    model.check_effective(name, "--free")
+                    model.check_effective(name, "free")
                 except InputError as exc:
-                    raise InputError("--free", f"{exc.rule} (parameters of this model: {', '.join(names)})") from None
+                    raise InputError("free", f"{exc.rule} (parameters of this model: {', '.join(names)})") from None
         user = dict(bounds or {})
         for key, b in user.items():
             if key not in free:
-                raise InputError("--bound", f"{key} is not a free parameter")
+                raise InputError("bounds", f"{key} is not a free parameter")
             if len(b) != 2:
-                raise InputError("--bound", f"{key}: give (lo, hi)")
-            lo, hi = (check_finite(f"--bound {key}", v) for v in b)
+                raise InputError("bounds", f"{key}: give (lo, hi)")
+            lo, hi = (check_finite(f"bounds {key}", v) for v in b)
             if not lo < hi:
-                raise InputError("--bound", f"{key}: need lo < hi, got {lo:g}:{hi:g}")
+                raise InputError("bounds", f"{key}: need lo < hi, got {lo:g}:{hi:g}")
             user[key] = (lo, hi)
         self.model = model
         self.free = tuple(free)
@@ -81,12 +81,12 @@ class _Space:
                 lo, hi = 0.0, RATIO_MAX
                 if name in user:
                     if ref in seen:
-                        raise InputError("--bound", f"{name} cannot be bounded while {ref} is free too: it is "
+                        raise InputError("bounds", f"{name} cannot be bounded while {ref} is free too: it is "
                                          f"fitted as the ratio tau_f/tau_x in [0, {RATIO_MAX}] (restriction 5)")
                     tx = model.value(ref)
                     lo, hi = max(0.0, user[name][0] / tx), min(RATIO_MAX, user[name][1] / tx)
                     if not lo < hi:
-                        raise InputError("--bound", f"{name}: the range must lie in [0, tau_x) = [0, {tx:g})")
+                        raise InputError("bounds", f"{name}: the range must lie in [0, tau_x) = [0, {tx:g})")
                 coords.append(_Coord(name, "ratio", lo, hi, ref))
                 continue
             if key in ("alpha", "tau_x", "eps", "mu", "yield_force", "hardening"):
@@ -96,16 +96,16 @@ class _Space:
             else:  # engage_time
                 lo, hi = user.get(name, (0.0, float(data.t.max())))
             if key == "alpha" and not (0 < lo and hi <= 1):
-                raise InputError("--bound", f"{name}: alpha bounds must lie in (0, 1]")
+                raise InputError("bounds", f"{name}: alpha bounds must lie in (0, 1]")
             if key in ("mu", "gap", "engage_time", "hardening") and lo < 0:
-                raise InputError("--bound", f"{name}: must be >= 0")
+                raise InputError("bounds", f"{name}: must be >= 0")
             if key == "tau_x" and f"{owner}.tau_f" not in seen:
                 lo = max(lo, model.value(f"{owner}.tau_f") / RATIO_MAX)
                 if not lo < hi:
-                    raise InputError("--bound", f"{name}: must exceed tau_f = {model.value(owner + '.tau_f'):g}")
+                    raise InputError("bounds", f"{name}: must exceed tau_f = {model.value(owner + '.tau_f'):g}")
             if key in ("tau_x", "eps", "yield_force"):
                 if lo <= 0:
-                    raise InputError("--bound", f"{name}: must be > 0")
+                    raise InputError("bounds", f"{name}: must be > 0")
                 coords.append(_Coord(name, "log", math.log(lo), math.log(hi)))
             else:
                 coords.append(_Coord(name, "lin", lo, hi))

@@ -26,9 +26,9 @@ def dataset_from_pulse(p: ProcessedPulse, on: str, units: SIUnits) -> Dataset:
     """The samples of ``p`` from first contact on, as dimensionless ``on`` data (displacement, velocity,
     acceleration) scaled with ``units``."""
     if on not in QUANTITIES:
-        raise InputError("--on", f"must be one of {', '.join(QUANTITIES)}, got {on!r}")
+        raise InputError("on", f"must be one of {', '.join(QUANTITIES)}, got {on!r}")
     if on not in USABLE[p.quantity]:
-        raise InputError("--on", f"a {p.quantity} channel can be fitted on {' or '.join(USABLE[p.quantity])} "
+        raise InputError("on", f"a {p.quantity} channel can be fitted on {' or '.join(USABLE[p.quantity])} "
                          f"(differentiating measured data is not done), not {on}", p.source)
     s = p.after_contact()
     t = np.asarray(p.t[s], dtype=float)
@@ -45,7 +45,7 @@ def fit_units(p: ProcessedPulse, model_units: SIUnits | None, mass: float | None
         if abs(p.v0 - model_units.v0) > 5e-3 * model_units.v0:
             raise InputError("units.v0", f"the model's impact speed {model_units.v0:g} m/s and the pulse's "
                              f"{p.v0:g} m/s ({p.v0_source}) differ by more than 0.5 %: the dimensionless model "
-                             f"starts at unit speed, so they must be the same impact (give --v0)", p.source)
+                             f"starts at unit speed, so they must be the same impact (give `v0`)", p.source)
         return model_units if mass is None else SIUnits(mass=mass, v0=model_units.v0, g=model_units.g)
     m = mass if mass is not None else p.mass
     if m is None:

@@ -237,7 +237,7 @@ def compute_metrics(t: np.ndarray, a: np.ndarray, v: np.ndarray, crush: np.ndarr
     if not math.isfinite(v0) or v0 <= 0:
         raise InputError("v0", f"must be > 0, got {v0:g}")
     if mass is not None and not (math.isfinite(mass) and mass > 0):
-        raise InputError("--mass", f"must be > 0, got {mass:g}")
+        raise InputError("mass", f"must be > 0, got {mass:g}")
     if v[-1] > v0 + 1e-6 * v0:
         raise InputError("pulse", f"the velocity ends above v0 ({v[-1]:.3g} > {v0:.3g} m/s): the channel must be "
                          "the vehicle's X acceleration, forward positive (an impact makes it negative)")

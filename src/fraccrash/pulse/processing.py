@@ -199,14 +199,14 @@ def resolve_cfc(pulse: Pulse, cfc: int | str | None) -> tuple[int | None, bool]:
         cfc = DEFAULT_CFC
     if cfc is not None and (isinstance(cfc, bool) or not isinstance(cfc, (int, np.integer))
                             or int(cfc) not in CFC_CLASSES):
-        raise InputError("--cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} (or none), got {cfc}")
+        raise InputError("cfc", f"must be one of {', '.join(map(str, CFC_CLASSES))} (or none), got {cfc}")
     if pulse.filtered_cfc is not None:
         have = int(pulse.filtered_cfc)
         if cfc is None or int(cfc) != have:
             cls = f" (filter class {pulse.filter_class})" if pulse.filter_class else ""
             asked = "unfiltered data" if cfc is None else f"CFC {int(cfc)}"
-            raise InputError("--cfc", f"{pulse.describe()} is already filtered at CFC {have}{cls} and is never "
-                             f"filtered again: {asked} cannot be had from it; use --cfc {have} or leave --cfc out")
+            raise InputError("cfc", f"{pulse.describe()} is already filtered at CFC {have}{cls} and is never "
+                             f"filtered again: {asked} cannot be had from it; use `cfc` {have} or leave `cfc` out")
         return have, False
     return (None, False) if cfc is None else (int(cfc), True)
 
@@ -228,7 +228,7 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
     if t0 is not None:
         t0 = float(t0)
         if not math.isfinite(t0) or t0 < t[0] - 0.5 * dt or t0 > t[-1]:
-            raise InputError("--t0", f"must lie within the record [{t[0]:g}, {t[-1]:g}] s, got {t0:g}")
+            raise InputError("t0", f"must lie within the record [{t[0]:g}, {t[-1]:g}] s, got {t0:g}")
     elif t[0] <= 0.5 * dt and t[-1] > 0:
         t0 = 0.0
     else:
@@ -273,12 +273,12 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
         v0, v0_source = pulse.v0, "file"
     if pulse.quantity == "acceleration":
         if v0 is None:
-            raise InputError("--v0", "the impact speed is unknown: the file gives none, pass --v0 M_S")
-        v0 = _finite_positive("--v0", v0)
+            raise InputError("v0", "the impact speed is unknown: the file gives none, pass `v0` (m/s)")
+        v0 = _finite_positive("v0", v0)
         a = y
         v = v0 + cumulative_trapezoid(a, dt)
         if t0_given and v[-1] > v0 * (1.0 + 1e-6):  # the offset window before a late T0 holds the impact
-            raise InputError("--t0", f"first contact at --t0 = {t0:g} s makes the velocity rise to {v[-1]:.3g} m/s, "
+            raise InputError("t0", f"first contact at `t0` = {t0:g} s makes the velocity rise to {v[-1]:.3g} m/s, "
                              f"above v0 = {v0:.3g} m/s: the zero-offset window before it holds part of the impact; "
                              "give the file time of first contact (default: the file's t = 0)")
         crush = cumulative_trapezoid(v, dt)

@@ -23,7 +23,9 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    reported as an invariant violation (:class:`~fraccrash.result.Invariants`). ``friction[n]`` is the
    friction acting on [t_n, t_{n+1}]; a scheme whose forces jump at nodes returns their left limits in
    ``forces_left``.
-7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere.
+7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere. Options
+   are constructor arguments; a configured instance (or the class) is accepted wherever a name is
+   (``simulate(model, scheme=PT2Scheme(memory="direct"))``).
 8. Set ``supports_slider = True`` only if the scheme integrates rods with a plastic slider
    (``Rod.yield_force``, issue 11) and returns their plastic sets in ``RawTrajectory.plastic`` with
    the ``yield`` / ``yield-end`` events; :func:`~fraccrash.simulate.simulate` refuses such a model for
@@ -33,6 +35,7 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,9 +101,36 @@ def register_scheme(cls: type[Scheme]) -> type[Scheme]:
     return cls
 
 
-def get_scheme(name: str | None) -> Scheme:
-    """An instance of the scheme called ``name`` (the default when None)."""
-    key = DEFAULT_SCHEME if name is None else name
+def get_scheme(scheme: str | Scheme | type[Scheme] | None) -> Scheme:
+    """The scheme to run: a registered name (the default when None), a configured :class:`Scheme`
+    instance (returned as it is, e.g. ``PT2Scheme(memory="direct")``) or a :class:`Scheme` subclass
+    (instantiated with its defaults), as :func:`scipy.integrate.solve_ivp` takes a method name or class.
+
+    Parameters
+    ----------
+    scheme
+        Name, instance, class or None.
+
+    Returns
+    -------
+    Scheme
+        An instance ready to :meth:`~Scheme.integrate`.
+    """
+    if isinstance(scheme, Scheme):
+        return scheme
+    if isinstance(scheme, type) and issubclass(scheme, Scheme):
+        return scheme()
+    key = DEFAULT_SCHEME if scheme is None else scheme
+    if not isinstance(key, str):
+        raise InputError("scheme", f"must be a scheme name or a fraccrash.schemes.Scheme, got {type(key).__name__}")
     if key not in SCHEMES:
         raise InputError("scheme", f"unknown scheme {key!r} (one of {', '.join(sorted(SCHEMES))})")
     return SCHEMES[key]()
+
+
+def check_slider_support(scheme: Scheme, yielding: Sequence[str]) -> None:
+    """Refuse a scheme without plastic sliders (contract item 8) for a model whose rods ``yielding``
+    (names) have one, before any run starts."""
+    if yielding and not scheme.supports_slider:
+        raise InputError(f"{yielding[0]}.yield_force", f"scheme {scheme.name!r} has no plastic slider; use scheme "
+                         "'pt2' (the default) for rods that yield, or remove yield_force")

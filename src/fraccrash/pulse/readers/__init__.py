@@ -105,17 +105,17 @@ def read_pulse(path: str | Path, *, channel: str | None = None, unit: str | None
         fmt = "csv"
     else:
         fmt = "nhtsa-xy"
-    csv_only = {"--time-column": time_column, "--time-unit": time_unit, "--value-column": value_column}
+    csv_only = {"time_column": time_column, "time_unit": time_unit, "value_column": value_column}
     for flag, value in csv_only.items():
         if value is not None and fmt != "csv":
             raise InputError(flag, f"only for CSV files, not for a{'n' if fmt[0] in 'ie' else ''} {fmt} file",
                              source)
     if unit is not None and fmt == "iso-mme":
-        raise InputError("--unit", "an ISO-MME channel states its unit", source)
+        raise InputError("unit", "an ISO-MME channel states its unit", source)
     if unit is not None and fmt == "csv" and value_column is None:
-        raise InputError("--unit", "for a CSV file it gives the unit of --value-column: name the column too", source)
+        raise InputError("unit", "for a CSV file it gives the unit of `value_column`: name the column too", source)
     if channel is not None and fmt != "iso-mme":
-        raise InputError("--channel", f"only for ISO-MME tests, not for a {fmt} file", source)
+        raise InputError("channel", f"only for ISO-MME tests, not for a {fmt} file", source)
     if fmt == "iso-mme":
         return read_iso_mme(path, channel=channel)
     if fmt == "csv":

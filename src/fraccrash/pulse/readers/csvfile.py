@@ -32,9 +32,9 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
     path = Path(path)
     source = str(path)
     if time_unit is not None and time_column is None:
-        raise InputError("--time-unit", "gives the unit of --time-column: name the column too", source)
+        raise InputError("time_unit", "gives the unit of `time_column`: name the column too", source)
     if unit is not None and value_column is None:
-        raise InputError("--unit", "for a CSV file it gives the unit of --value-column: name the column too", source)
+        raise InputError("unit", "for a CSV file it gives the unit of `value_column`: name the column too", source)
     text = _read_text(path)
     meta: dict[str, str] = {}
     lines = text.splitlines()
@@ -66,42 +66,42 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
         if known_prefix and h.startswith(known_prefix) and h not in CSV_COLUMNS and h not in CSV_TIME_COLUMNS:
             raise InputError(h, f"unknown unit in column name (known columns: "
                              f"{', '.join(list(CSV_TIME_COLUMNS) + list(CSV_COLUMNS))}; or name it with "
-                             "--value-column/--time-column and give its unit)", source)
+                             "`value_column`/`time_column` and give its unit)", source)
     columns = ", ".join(raw_header)
     if time_column is not None:
         tname = time_column.strip().lower()
         if tname not in header:
-            raise InputError("--time-column", f"no column {time_column!r} in the header ({columns})", source)
+            raise InputError("time_column", f"no column {time_column!r} in the header ({columns})", source)
         if time_unit is None:
             if tname not in CSV_TIME_COLUMNS:
-                raise InputError("--time-unit", f"give the unit of column {time_column!r}: "
+                raise InputError("time_unit", f"give the unit of column {time_column!r}: "
                                  f"{' or '.join(TIME_UNITS)}", source)
             tfactor = CSV_TIME_COLUMNS[tname]
         else:
             if time_unit.strip().lower() not in TIME_UNITS:
-                raise InputError("--time-unit", f"must be {' or '.join(TIME_UNITS)}, got {time_unit!r}", source)
+                raise InputError("time_unit", f"must be {' or '.join(TIME_UNITS)}, got {time_unit!r}", source)
             tfactor = TIME_UNITS[time_unit.strip().lower()]
     else:
         tcols = [h for h in header if h in CSV_TIME_COLUMNS]
         if len(tcols) != 1:
             raise InputError("time", "need exactly one time column, time_s or time_ms"
                              + (f" (found {', '.join(tcols)})" if tcols else
-                                f" (header: {columns}; name another with --time-column and --time-unit)"), source)
+                                f" (header: {columns}; name another with `time_column` and `time_unit`)"), source)
         tname, tfactor = tcols[0], CSV_TIME_COLUMNS[tcols[0]]
     if value_column is not None:
         chosen = value_column.strip().lower()
         if chosen not in header:
-            raise InputError("--value-column", f"no column {value_column!r} in the header ({columns})", source)
+            raise InputError("value_column", f"no column {value_column!r} in the header ({columns})", source)
         if chosen == tname:
-            raise InputError("--value-column", f"{value_column!r} is the time column", source)
+            raise InputError("value_column", f"{value_column!r} is the time column", source)
         if unit is None:
             if chosen not in CSV_COLUMNS:
-                raise InputError("--unit", f"give the unit of column {value_column!r} "
+                raise InputError("unit", f"give the unit of column {value_column!r} "
                                  f"({', '.join(UNIT_NAMES)})", source)
             quantity, factor = CSV_COLUMNS[chosen]
             unit_text = chosen.split("_", 1)[1]
         else:
-            quantity, factor = parse_unit(unit, "--unit")
+            quantity, factor = parse_unit(unit, "unit")
             unit_text = unit
     else:
         chosen = None
@@ -109,13 +109,13 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
             cols = [h for h in header if h in CSV_COLUMNS and CSV_COLUMNS[h][0] == quantity]
             if len(cols) > 1:
                 raise InputError(", ".join(cols), f"two {quantity} columns: keep one (or pick one with "
-                                 "--value-column)", source)
+                                 "`value_column`)", source)
             if cols:
                 chosen = cols[0]
                 break
         if chosen is None:
             raise InputError("columns", "no value column (accel_g, accel_m_s2, velocity_m_s or displacement_m; "
-                             f"header: {columns}): name one with --value-column and --unit", source)
+                             f"header: {columns}): name one with `value_column` and `unit`", source)
         quantity, factor = CSV_COLUMNS[chosen]
         unit_text = chosen.split("_", 1)[1]
     it, iv = header.index(tname), header.index(chosen)

@@ -87,7 +87,7 @@ def _test_files(tree: _Tree, mme_rel: str | None) -> tuple[str, str, list[str]]:
     mmes = [f for f in tree.files if f.lower().endswith(".mme")]
     if mme_rel is None:
         if not mmes:
-            hint = (" (an NHTSA EV5 archive holds X-Y curve files: extract one and pass it with --unit)"
+            hint = (" (an NHTSA EV5 archive holds X-Y curve files: extract one and pass it with `unit`)"
                     if any(f.lower().endswith(".ev5") for f in tree.files) else "")
             raise InputError("", f"no ISO-MME .mme test file in {tree.root.name}{hint}", tree.source)
         if len(mmes) > 1:
@@ -153,7 +153,7 @@ def pick_vehicle_channel(codes: list[str], channel: str | None, source: str) -> 
         if len(hits) != 1:
             what = "no channel matches" if not hits else f"{len(hits)} channels match"
             listing = ", ".join(hits or codes[:12]) + (" ..." if not hits and len(codes) > 12 else "")
-            raise InputError("--channel", f"{what} {channel!r} ({'matches' if hits else 'channels'}: {listing})",
+            raise InputError("channel", f"{what} {channel!r} ({'matches' if hits else 'channels'}: {listing})",
                              source)
         return hits[0]
     cands = [c for c in codes if len(c) == 16 and fnmatch.fnmatchcase(c, VEHICLE_STRUCTURE_ACCEL_X)]
@@ -161,14 +161,14 @@ def pick_vehicle_channel(codes: list[str], channel: str | None, source: str) -> 
         listing = ", ".join(codes[:12]) + (" ..." if len(codes) > 12 else "")
         raise InputError("channel", f"no vehicle structure longitudinal acceleration channel "
                          f"({VEHICLE_STRUCTURE_ACCEL_X}) among {len(codes)} channels ({listing}); choose one with "
-                         "--channel", source)
+                         "`channel`", source)
     at_cg = [c for c in cands if c[2:8] == "VEHCCG"]
     cands = at_cg or cands
     cands = [c for c in cands if c[15] in UNFILTERED_CLASSES] or cands
     if len(cands) > 1:
         where = "at the CG" if at_cg else "and none at the CG"
         raise InputError("channel", f"several vehicle structure longitudinal acceleration channels {where}: "
-                         f"{', '.join(cands)}; choose one with --channel", source)
+                         f"{', '.join(cands)}; choose one with `channel`", source)
     return cands[0]
 
 
@@ -191,7 +191,7 @@ def _values(lines: list[str], start: int, where: str, source: str) -> np.ndarray
     if bad:
         i, k = bad[0]
         raise InputError(where, f"{len(bad)} missing or non-finite samples (dropouts; the first is sample {i + 1}, "
-                         f"line {k}): they are not filled in; repair the channel or choose another with --channel",
+                         f"line {k}): they are not filled in; repair the channel or choose another with `channel`",
                          source)
     return np.array(values, dtype=float)
 
@@ -256,7 +256,7 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
     code = (head.get("channel code") or "").strip().upper() or None
     if single is not None and channel is not None and code is not None and not fnmatch.fnmatchcase(
             code, channel.strip().upper()):
-        raise InputError("--channel", f"{where} holds {code}, not {channel}", source)
+        raise InputError("channel", f"{where} holds {code}, not {channel}", source)
     values = _values(lines, start, where, source)
     ref = head.get("reference channel")
     explicit = not _no(ref) and ref.strip().lower() != "implicit"

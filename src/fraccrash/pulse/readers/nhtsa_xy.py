@@ -51,8 +51,8 @@ def read_xy(path: str | Path, unit: str | None = None) -> Pulse:
     if unit is None:
         unit = _ev5_unit(path)
         if unit is None:
-            raise InputError("--unit", "an X-Y file carries no unit and no .EV5 header next to it gives one: "
-                             f"pass --unit ({', '.join(UNIT_NAMES)})", source)
-    quantity, factor = parse_unit(unit, "--unit")
+            raise InputError("unit", "an X-Y file carries no unit and no .EV5 header next to it gives one: "
+                             f"pass `unit` ({', '.join(UNIT_NAMES)})", source)
+    quantity, factor = parse_unit(unit, "unit")
     return Pulse(t=t, values=np.array(vv) * factor, quantity=quantity, dt=dt, unit=unit, fmt="nhtsa-xy",
                  path=source)
