@@ -120,7 +120,7 @@ def test_gl_with_a_huge_stiffness_is_flagged(tmp_path, capsys):
     """gl with eps = 1e8 at dt = 1e-4 is unstable: the result says so (status, invariants, CLI warning)."""
     m = Model(rods=(Rod("r", 0.5, 2.0, 0.1, 1e8, gap=0.0),), simulation=Simulation(t_end=0.3, dt=1e-4))
     r = fc.simulate(m, scheme="gl")
-    assert not r.invariants.ok and "invariant violated" in r.status
+    assert not r.invariants.ok and "invariant violated" in r.message
     names = {v.split(":")[0] for v in r.invariants.violations}
     assert "energy_created" in names
     s = r.summary()["invariants"]
@@ -151,12 +151,12 @@ def test_invariant_checks_can_fail():
     assert ok.invariants.ok
     neg = SimulationResult(forces={"r": np.r_[0.01, -0.01, np.full(9, 0.01)]}, friction=np.zeros(11), events=ev,
                            **base)
-    assert "negative_force" in neg.status
+    assert "negative_force" in neg.message
     sep = SimulationResult(forces={"r": np.full(11, 0.01)}, friction=np.zeros(11),
                            events=ev + (fc.Event(0.45, fc.EventKind.SEPARATION, "r"),), **base)
-    assert "force_while_separated" in sep.status
+    assert "force_while_separated" in sep.message
     along = SimulationResult(forces={"r": np.zeros(11)}, friction=np.full(11, -1.0), events=ev, **base)
-    assert "friction_along_motion" in along.status
+    assert "friction_along_motion" in along.message
     cap = SimulationResult(forces={"r": np.full(11, 2.0)}, friction=np.zeros(11),
                            events=ev + (fc.Event(1.0, fc.EventKind.CAPTURE),), **base)
-    assert "capture_outside_friction_cone" in cap.status
+    assert "capture_outside_friction_cone" in cap.message

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import fraccrash as fc
+from fraccrash.result import Status
 from fraccrash.schemes import GLScheme, PT2Scheme
 
 TWO_ROD = Path(__file__).resolve().parents[1] / "examples" / "paper-two-rod-fractional.toml"
@@ -30,3 +31,24 @@ def test_a_scheme_by_name_class_or_configured_object():
 def test_anything_else_is_refused_by_name(bad, rule):
     with pytest.raises(fc.InputError, match=f"^scheme: {rule}"):
         fc.simulate(fc.load_model(TWO_ROD), scheme=bad)
+
+
+def test_status_is_an_enumeration_and_the_figures_are_named_records():
+    r = fc.simulate(fc.load_model(TWO_ROD), dt=1e-3, t_end=1.0)
+    assert r.status is Status.CAPTURE and r.status == "impact ended: capture" and r.status.success
+    assert r.message == r.status.message == "impact ended: capture"
+    assert r.max_crush.x == r.x.max() and r.max_crush.t == r.t[np.argmax(r.x)]
+    t, x = r.max_crush
+    assert (t, x) == tuple(r.max_crush)
+    assert r.final == (r.t[-1], r.x[-1], r.v[-1]) and r.final.v == r.v[-1]
+    assert fc.simulate(fc.load_model(TWO_ROD), dt=1e-3, t_end=0.05).status is Status.T_END
+
+
+def test_the_energy_account_is_computed_when_first_asked_for():
+    r = fc.simulate(fc.load_model(TWO_ROD), dt=1e-3)
+    assert "energy" not in vars(r) and "invariants" not in vars(r)
+    assert r.invariants.ok and "energy" in vars(r)      # the invariants need the account
+    assert r.energy is r.energy                          # computed once
+    e = r.energy
+    balance = e.kinetic + sum(e.rods.values()) + e.friction + e.residual
+    assert np.allclose(balance, 0.5, rtol=0, atol=1e-15)

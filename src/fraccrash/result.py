@@ -2,14 +2,61 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import MappingProxyType
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 
 from .events import PHASES, Event, EventKind, Script
 from .units import SIUnits
+
+
+class Status(enum.StrEnum):
+    """Why a run stopped, as scipy's status codes or diffrax's ``RESULTS``: each member's value is its
+    message (and it compares equal to it: ``result.status == "reached t_end"``)."""
+
+    T_END = "reached t_end"
+    """The run reached its final time before the impact ended (script ``unfinished``)."""
+    CAPTURE = "impact ended: capture"
+    """The block came to rest against the wall with |sum f| <= mu."""
+    SEPARATION = "impact ended: separation"
+    """Every rod left the wall after the approach."""
+    EVENT_OVERFLOW = "event buffer overflow"
+    """More events than the scheme's buffer holds: the run was cut short."""
+
+    @property
+    def message(self) -> str:
+        """The sentence."""
+        return self.value
+
+    @property
+    def success(self) -> bool:
+        """True unless the scheme gave up (an event overflow)."""
+        return self is not Status.EVENT_OVERFLOW
+
+
+class MaxCrush(NamedTuple):
+    """The maximum displacement of the block and when it is reached."""
+
+    t: float
+    """Time (dimensionless)."""
+    x: float
+    """Displacement (dimensionless)."""
+
+
+class FinalState(NamedTuple):
+    """The block at the last step of a run."""
+
+    t: float
+    """Time (dimensionless)."""
+    x: float
+    """Displacement (dimensionless)."""
+    v: float
+    """Velocity (dimensionless)."""
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -212,8 +259,8 @@ class SimulationResult:
     """Every event, in time order."""
     script: Script
     """How the impact ended."""
-    status: str
-    """Why the integration stopped (a sentence)."""
+    status: Status
+    """Why the integration stopped (:class:`Status`; :attr:`message` adds any invariant violation)."""
     units: SIUnits | None = None
     """SI scales, when the model had them."""
     forces_left: Mapping[str, np.ndarray] | None = None
@@ -224,10 +271,6 @@ class SimulationResult:
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     plastic: Mapping[str, np.ndarray] | None = None
     """Plastic set p of each rod by rod name (issue 11: y = y_ve + p, p never decreases); None: no slider."""
-    energy: EnergyAccount = field(init=False)
-    """Energy account over time."""
-    invariants: Invariants = field(init=False)
-    """The physics invariants checked on this run; a violation is also stated in ``status``."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -235,6 +278,14 @@ class SimulationResult:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "forces", MappingProxyType({k: _frozen(v) for k, v in self.forces.items()}))
         object.__setattr__(self, "events", tuple(self.events))
+        object.__setattr__(self, "status", Status(self.status))
+        if self.plastic is not None:
+            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
+
+    # -- computed when first asked for (a fit reads none of them) ----------------------------------------
+    @cached_property
+    def energy(self) -> EnergyAccount:
+        """Energy account over time (computed on first access, then kept)."""
         ke = 0.5 * self.v**2
         ke0 = 0.5  # v(0) = 1 exactly (eq. 9)
         left = self.forces_left or {}
@@ -242,24 +293,32 @@ class SimulationResult:
         wq = friction_work(self.friction, self.x)
         wp = {}
         if self.plastic is not None:
-            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
             wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}
         residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
-        object.__setattr__(self, "energy", EnergyAccount(
-            kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
-            friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp)))
-        inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
-                               self.energy_tolerance, self.plastic)
-        object.__setattr__(self, "invariants", inv)
-        if not inv.ok and "invariant violated" not in self.status:
-            object.__setattr__(self, "status", f"{self.status}; invariant violated: " + "; ".join(inv.violations))
+        return EnergyAccount(kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
+                             friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp))
+
+    @cached_property
+    def invariants(self) -> Invariants:
+        """The physics invariants of this run (checked on first access, then kept); a violation is also
+        stated in :attr:`message` and in :meth:`summary`."""
+        return check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
+                                self.energy_tolerance, self.plastic)
+
+    @property
+    def message(self) -> str:
+        """Why the run stopped, with every violated invariant appended (``...; invariant violated: ...``)."""
+        inv = self.invariants
+        if inv.ok:
+            return self.status.message
+        return f"{self.status.message}; invariant violated: " + "; ".join(inv.violations)
 
     # -- derived figures ------------------------------------------------------------------------------
     @property
-    def max_crush(self) -> tuple[float, float]:
-        """(time, x) of the maximum displacement."""
+    def max_crush(self) -> MaxCrush:
+        """The maximum displacement ``x`` and its time ``t`` (a named pair: ``t, x = result.max_crush``)."""
         i = int(np.argmax(self.x))
-        return float(self.t[i]), float(self.x[i])
+        return MaxCrush(float(self.t[i]), float(self.x[i]))
 
     @property
     def permanent_crush(self) -> tuple[str | None, float]:
@@ -271,9 +330,9 @@ class SimulationResult:
         return first, float(self.plastic[first][-1])
 
     @property
-    def final(self) -> tuple[float, float, float]:
-        """(t, x, v) at the last step."""
-        return float(self.t[-1]), float(self.x[-1]), float(self.v[-1])
+    def final(self) -> FinalState:
+        """The block at the last step: ``t``, ``x``, ``v`` (a named triple)."""
+        return FinalState(float(self.t[-1]), float(self.x[-1]), float(self.v[-1]))
 
     @property
     def forces_final(self) -> dict[str, float]:
@@ -293,7 +352,7 @@ class SimulationResult:
         """The content of summary.json."""
         tm, xm = self.max_crush
         tf, xf, vf = self.final
-        out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.status,
+        out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.message,
                "events": [e.as_dict() for e in self.events],
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
                **self._plastic_summary(),

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     announce_compilation()
     result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
     check_finite_result(result, model)
-    for violation in result.invariants.violations:   # also in summary.json and result.status
+    for violation in result.invariants.violations:   # also in summary.json and result.message
         print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)
     files = {"trajectory.csv": csv_bytes(result.columns(), "trajectory.csv"),
              "summary.json": json_bytes(result.summary(), "summary.json"),

@@ -10,10 +10,10 @@ import numpy as np
 
 from ..data import QUANTITIES, Dataset
 from ..errors import InputError
-from ..events import EventKind, Script, classify
+from ..events import EventKind, Script
 from ..model import Model
 from ..result import SimulationResult
-from ..schemes import get_scheme
+from ..schemes import Scheme
 from ..simulate import simulate
 
 FIT_SCHEME = "pt2"
@@ -24,14 +24,15 @@ NRMSE_DEFINITION = "NRMSE = RMSE / (max(x_data) - min(x_data)), RMSE = sqrt(SSE 
 """The definition of the NRMSE, repeated wherever it is shown."""
 
 # -- model evaluation at data times -------------------------------------------------------------------
-def model_displacement(model: Model, t: np.ndarray, *, scheme: str | None = FIT_SCHEME,
+def model_displacement(model: Model, t: np.ndarray, *, scheme: str | Scheme | None = FIT_SCHEME,
                        dt: float | None = None) -> tuple[np.ndarray, SimulationResult]:
     """x(t) of ``model`` at the times ``t`` (see the module docstring for what happens after the impact)."""
     return model_series(model, t, "displacement", scheme=scheme, dt=dt)
 
 
 def model_series(model: Model, t: np.ndarray, quantity: str = "displacement", *,
-                 scheme: str | None = FIT_SCHEME, dt: float | None = None) -> tuple[np.ndarray, SimulationResult]:
+                 scheme: str | Scheme | None = FIT_SCHEME,
+                 dt: float | None = None) -> tuple[np.ndarray, SimulationResult]:
     """The block's displacement, velocity or acceleration (dimensionless) at the times ``t``."""
     t = np.asarray(t, dtype=float)
     h = model.simulation.dt if dt is None else dt
@@ -84,19 +85,6 @@ def _extend(model: Model, t: np.ndarray, tg: np.ndarray, xg: np.ndarray, ag: np.
     return out
 
 
-def _displacement_fast(model: Model, t: np.ndarray, scheme: str | None, h: float,
-                       quantity: str = "displacement") -> np.ndarray:
-    """:func:`model_series` without building a SimulationResult (the fit's inner loop).
-
-    Calls the scheme directly through the scheme interface (:mod:`fraccrash.schemes.base`), skipping
-    the energy account and the phase labels nobody reads here.
-    """
-    raw = get_scheme(scheme).integrate(model, h, _t_end(model, t, h))
-    script = classify(raw.events, tuple(r.name for r in model.rods))
-    approach_ended = any(e.kind is EventKind.APPROACH_END for e in raw.events)
-    return _extend(model, t, raw.t, raw.x, raw.a, script, approach_ended, quantity)
-
-
 @dataclass(frozen=True)
 class Evaluation:
     """A model's misfit on a dataset."""
@@ -113,7 +101,7 @@ class Evaluation:
     """The simulation behind it."""
 
 
-def evaluate(model: Model, data: Dataset, *, scheme: str | None = FIT_SCHEME,
+def evaluate(model: Model, data: Dataset, *, scheme: str | Scheme | None = FIT_SCHEME,
              dt: float | None = None) -> Evaluation:
     """SSE and NRMSE of ``model`` on ``data`` (no fitting)."""
     xm, res = model_series(model, data.t, data.quantity, scheme=scheme, dt=dt)

@@ -13,8 +13,8 @@ from ..data import Dataset
 from ..errors import InputError
 from ..model import Model
 from ..rheology import check_finite
-from ..schemes import get_scheme
-from .evaluation import FIT_SCHEME, _displacement_fast
+from ..schemes import Scheme, get_scheme
+from .evaluation import FIT_SCHEME, model_series
 from .result import FitResult, information_criteria
 from .space import _Space
 from .uncertainty import _bound_warnings, _covariance, _jacobian, _profile
@@ -38,7 +38,7 @@ GRID_SNAPPED = frozenset({"paper"})
 
 
 # -- the fit ------------------------------------------------------------------------------------------
-def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None = FIT_SCHEME,
+def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Scheme | None = FIT_SCHEME,
         dt: float | None = None, bounds: Mapping[str, tuple[float, float]] | None = None, seed: int = 0,
         starts: int = 8, profile: bool = False, extra_starts: Sequence[Mapping[str, float]] = (),
         explore_dt: float | None = None, progress: Progress | None = None) -> FitResult:
@@ -51,7 +51,8 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None 
     continuation and the polish always use ``dt``). The fit never ends above the SSE of the model's own
     values.
     """
-    scheme = get_scheme(scheme).name
+    method = get_scheme(scheme)  # a name, a class or a configured scheme object
+    scheme = method.name
     h = model.simulation.dt if dt is None else check_finite("dt", dt)
     if not h > 0:
         raise InputError("dt", f"must be > 0, got {h:g}")
@@ -73,8 +74,8 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None 
         values = space.values(theta)
         m = model.with_values(values)
         if not engage:
-            return _displacement_fast(m, data.t, scheme, step, data.quantity) - data.x
-        return _blend_engagement(m, values, engage, data.t, scheme, step, data.quantity) - data.x
+            return model_series(m, data.t, data.quantity, scheme=method, dt=step)[0] - data.x
+        return _blend_engagement(m, values, engage, data.t, method, step, data.quantity) - data.x
 
     def coarse(theta: np.ndarray) -> np.ndarray:
         return residual(theta, h_explore)
@@ -189,7 +190,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | None 
 
 
 def _blend_engagement(model: Model, values: Mapping[str, float], engage: list[str], t: np.ndarray,
-                      scheme: str | None, h: float, quantity: str = "displacement") -> np.ndarray:
+                      scheme: str | Scheme | None, h: float, quantity: str = "displacement") -> np.ndarray:
     """x(t) made continuous in the free engagement times by interpolating between grid-aligned ones.
 
     For schemes in :data:`GRID_SNAPPED` a contact is processed at the first grid point after it, so
@@ -211,5 +212,5 @@ def _blend_engagement(model: Model, values: Mapping[str, float], engage: list[st
         corners = nxt
     x = np.zeros_like(t, dtype=float)
     for weight, fixed in corners:
-        x += weight * _displacement_fast(model.with_values(fixed), t, scheme, h, quantity)
+        x += weight * model_series(model.with_values(fixed), t, quantity, scheme=scheme, dt=h)[0]
     return x

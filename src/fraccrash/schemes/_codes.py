@@ -11,6 +11,7 @@ import numpy as np
 from .._jit import njit
 from ..events import EVENT_CODES, Event
 from ..model import Model
+from ..result import Status
 
 # Event kinds: indices into fraccrash.events.EVENT_CODES
 EV_CONTACT = 0
@@ -42,9 +43,9 @@ ST_EVENT_OVERFLOW = 3
 
 FRICTION_CODES = {"never": FR_NEVER, "always": FR_ALWAYS, "after-approach": FR_AFTER_APPROACH}
 """Model friction modes -> kernel codes."""
-STATUS = {ST_T_END: "reached t_end", ST_CAPTURE: "impact ended: capture",
-          ST_SEPARATION: "impact ended: separation", ST_EVENT_OVERFLOW: "event buffer overflow"}
-"""Kernel stop codes -> the result's status sentence."""
+STATUS = {ST_T_END: Status.T_END, ST_CAPTURE: Status.CAPTURE, ST_SEPARATION: Status.SEPARATION,
+          ST_EVENT_OVERFLOW: Status.EVENT_OVERFLOW}
+"""Kernel stop codes -> the result's :class:`~fraccrash.result.Status`."""
 
 
 @njit

@@ -43,6 +43,7 @@ import numpy as np
 from ..errors import InputError
 from ..events import Event
 from ..model import Model
+from ..result import Status
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ class RawTrajectory:
     """Phase code per step, index into :data:`fraccrash.events.PHASES`."""
     events: tuple[Event, ...]
     """Events in time order."""
-    status: str
+    status: Status
     """Why the integration stopped."""
     forces_left: np.ndarray | None = None
     """Left limits of the rod forces at the nodes, shape (rods, n), where a force jumps at a node (a
