@@ -1,6 +1,6 @@
 """Numerics benchmark: fraccrash's schemes (paper, gl, pt2) and pycaputo 0.10, side by side.
 
-Run:  python benchmarks/bench_numerics.py [--quick]     (pycaputo from the ``bench`` extra)
+Run:  python benchmarks/bench_numerics.py [--quick]     (pycaputo from the ``bench`` dependency group: pip install --group bench)
 
 1. One rod, the paper's phase-1 parameters (alpha = 0.328, tau_x = 36.696, tau_f = 0.103, eps = 1):
    time to reach |x(0.046) - x_ref| <= 1e-6 and 1e-9, x_ref from the mpmath Laplace inversion
@@ -140,7 +140,7 @@ def one_rod_section(quick: bool) -> None:
         rows += time_to_accuracy("pycaputo Trapezoidal", pycaputo_x_at_obs, ref, targets,
                                  geo(10, 1500 if quick else 5000), 20.0)
     except ImportError:
-        print("   (pycaputo not installed: pip install fraccrash[bench])")
+        print("   (pycaputo not installed: pip install --group bench)")
     print(f"   {'method':22s} {'target':>8s} {'steps N':>9s} {'error':>10s} {'median time':>12s}")
     best = {}
     for name, tgt, n, err, tm in rows:

@@ -21,12 +21,15 @@ _EXPORTS = {
     "dump_model": "modelfile", "load_model": "modelfile", "model_from_dict": "modelfile",
     "SimulationResult": "result", "ZenerLaw": "rheology",
     "SCHEMES": "schemes", "DEFAULT_SCHEME": "schemes",
-    "simulate": "simulate", "SIUnits": "units",
+    "simulate": "simulate", "SIUnits": "units", "Status": "result",
+    "fit": "fit", "FitResult": "fit", "Dataset": "data", "read_pulse": "pulse", "process": "pulse",
+    "run_atlas": "atlas", "make_spec": "atlas",
 }
 
 __all__ = ["FraccrashError", "InputError", "Event", "EventKind", "Script", "Friction", "Model", "Rod",
            "Simulation", "load_model", "dump_model", "model_from_dict", "SimulationResult", "ZenerLaw",
-           "SCHEMES", "DEFAULT_SCHEME", "simulate", "SIUnits", "__version__"]
+           "SCHEMES", "DEFAULT_SCHEME", "simulate", "SIUnits", "Status", "fit", "FitResult", "Dataset", "read_pulse",
+           "process", "run_atlas", "make_spec", "__version__"]
 
 
 def __getattr__(name: str):
@@ -42,13 +45,18 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
+_SHADOWED = ("simulate", "fit")
+"""Functions named like the submodule that holds them."""
+
+
 class _Package(types.ModuleType):
-    """``fraccrash.simulate`` is the function, as with eager imports, even once the submodule of the same
-    name is loaded (the import system then sets the package attribute to the submodule)."""
+    """``fraccrash.simulate`` and ``fraccrash.fit`` are the functions, as with eager imports, even once the
+    submodule of the same name is loaded (the import system then sets the package attribute to the
+    submodule; ``from fraccrash.fit import FitResult`` reaches the submodule all the same)."""
 
     def __setattr__(self, name: str, value) -> None:
-        if name == "simulate" and isinstance(value, types.ModuleType) and hasattr(value, "simulate"):
-            value = value.simulate
+        if name in _SHADOWED and isinstance(value, types.ModuleType) and hasattr(value, name):
+            value = getattr(value, name)
         super().__setattr__(name, value)
 
 
