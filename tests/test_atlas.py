@@ -19,6 +19,7 @@ import fraccrash as fc
 from fraccrash import atlas, executor
 from fraccrash.cli import main
 from fraccrash.errors import InputError
+from fraccrash.progress import Progress
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 TWO_ROD = EXAMPLES / "paper-two-rod-fractional.toml"
@@ -366,7 +367,7 @@ def test_bad_input_leaves_no_files(tmp_path, capsys):
 
 def test_progress_reports_rate_and_time_remaining(two_rod, tmp_path):
     spec = atlas.make_spec(two_rod, ["friction.mu=0:10:40"])
-    seen: list[atlas.Progress] = []
+    seen: list[Progress] = []
     run = atlas.run_atlas(spec, tmp_path / "a", batch_size=8, progress=seen.append)
     assert [p.done for p in seen] == [0, 8, 16, 24, 32, 40] and seen[0].eta is None
     assert all(p.total == 40 and p.to_compute == 40 for p in seen)

@@ -11,6 +11,7 @@ import json
 import pytest
 
 from fraccrash.cli import main
+from fraccrash.progress import Progress
 from fraccrash.reproduce import _figures, report_markdown, reproduce, two_rod_model
 from paper_data import PAPER_F_T, PAPER_SEPARATION, PAPER_T2, PAPER_V_T
 
@@ -123,7 +124,7 @@ def test_cli_writes_everything_and_shows_progress(rep, tmp_path, monkeypatch, ca
 
     def fake(**kw):
         assert kw["scheme"] == "pt2"
-        kw["progress"](1, 1, "done")
+        kw["progress"](Progress(1, 1, note="done"))
         return rep
     monkeypatch.setattr(cli, "reproduce", fake)
     out = tmp_path / "out"

@@ -36,7 +36,7 @@ import math
 import time
 from concurrent import futures
 from dataclasses import dataclass
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -46,6 +46,7 @@ from .events import EventKind, Script
 from .executor import make_executor
 from .fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
 from .model import Friction, Model, Rod, Simulation
+from .progress import Progress, ProgressCallback
 from .schemes import get_scheme
 
 T_END = 0.151
@@ -57,8 +58,6 @@ DT = 1e-4
 EXPLORE_DT = 3e-4
 """Step of the exploration stage of the many-parameter (global) fits; they converge at DT."""
 
-Progress = Callable[[int, int, str], None]
-"""Progress callback: (fits done, fits in total, label of the fit just finished)."""
 
 
 # -- the paper's models -------------------------------------------------------------------------------
@@ -240,10 +239,11 @@ def _run_fit(node: _Fit, base: Model | None, extra: list[dict], scheme: str, dt:
 
 
 def _execute(plan: list[_Fit], scheme: str, dt: float, seed: int, starts: int, workers: int,
-             progress: Progress | None) -> dict[str, FitResult]:
+             progress: ProgressCallback | None) -> dict[str, FitResult]:
     """Run the plan, each fit once its dependencies are done, on ``workers`` processes."""
     fits: dict[str, FitResult] = {}
     todo = list(plan)
+    t0 = time.perf_counter()
 
     def args(node: _Fit) -> tuple:
         base = fits[node.base].model if node.base else None
@@ -253,7 +253,7 @@ def _execute(plan: list[_Fit], scheme: str, dt: float, seed: int, starts: int, w
     def finished(node: _Fit, r: FitResult) -> None:
         fits[node.label] = r
         if progress:
-            progress(len(fits), len(plan), node.label)
+            progress(Progress(len(fits), len(plan), time.perf_counter() - t0, note=node.label))
 
     # one loop for every executor: in-process, each submitted fit runs at once, in plan order
     with make_executor(workers=workers if workers > 1 else None) as handle:
@@ -353,7 +353,7 @@ def _fit_block(r: FitResult, params: tuple[str, ...], sse_paper: float | None, d
 
 
 def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0, starts: int = 8,
-              workers: int = 1, progress: Progress | None = None) -> Reproduction:
+              workers: int = 1, progress: ProgressCallback | None = None) -> Reproduction:
     """Run the whole reproduction (see the module docstring)."""
     scheme = get_scheme(scheme).name
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

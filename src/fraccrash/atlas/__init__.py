@@ -17,18 +17,19 @@ Pieces, each usable on its own:
   ``DIR/partial.csv`` is append-only, one fsync'd write per completed batch, rows in completion order
   with their grid index; ``DIR/atlas.csv`` is written atomically at the end, rows in grid index order.
   A run killed at any moment and started again computes only the missing points.
-* :mod:`.run`: :func:`run_atlas`: the loop joining them, reporting :class:`Progress` (rate, time remaining) through a
-  callback. The library prints nothing.
+* :mod:`.run`: :func:`run_atlas`: the loop joining them, reporting a
+  :class:`~fraccrash.progress.Progress` (rate, time remaining) through a callback. The library prints
+  nothing.
 
 Parameters are the model's dimensionless values (as in :meth:`fraccrash.model.Model.with_values`),
 for SI model files too, and so are every time and figure in the rows.
 """
 
-from .run import AtlasRun, Progress, default_batch_size, run_atlas
+from .run import AtlasRun, default_batch_size, run_atlas
 from .spec import MAX_AXES, AtlasSpec, Axis, evaluate_batch, evaluate_point, make_spec, parse_vary
 from .store import (ATLAS, ERROR_SCRIPT, FORMAT, MANIFEST, PARTIAL, SCRIPT_ORDER, AtlasStore, AtlasTable, format_row,
                     read_atlas)
 
 __all__ = ["ATLAS", "ERROR_SCRIPT", "FORMAT", "MANIFEST", "MAX_AXES", "PARTIAL", "SCRIPT_ORDER", "AtlasRun",
-           "AtlasSpec", "AtlasStore", "AtlasTable", "Axis", "Progress", "default_batch_size", "evaluate_batch",
+           "AtlasSpec", "AtlasStore", "AtlasTable", "Axis", "default_batch_size", "evaluate_batch",
            "evaluate_point", "format_row", "make_spec", "parse_vary", "read_atlas", "run_atlas"]

@@ -1,8 +1,8 @@
 """The atlas loop: every missing grid point computed on an executor, stored as its batch completes.
 
 :func:`run_atlas` joins the grid (:mod:`.spec`), the store (:mod:`.store`) and an executor
-(:mod:`fraccrash.executor`), and reports :class:`Progress` (rate, time remaining) through a callback.
-The library prints nothing.
+(:mod:`fraccrash.executor`), and reports a :class:`~fraccrash.progress.Progress` (rate, time remaining)
+through a callback. The library prints nothing.
 """
 
 from __future__ import annotations
@@ -10,12 +10,12 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
 from ..executor import ExecutorHandle, InProcessExecutor, make_executor
+from ..progress import Progress, ProgressCallback
 from .spec import AtlasSpec, evaluate_batch
 from .store import AtlasStore, AtlasTable
 
@@ -29,40 +29,6 @@ def default_batch_size(pending: int, slots: int) -> int:
     return max(1, min(128, math.ceil(pending / (16 * max(1, slots)))))
 
 # -- the loop -------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Progress:
-    """The state of a running atlas, passed to the progress callback after every batch."""
-
-    done: int
-    """Points on disk, earlier runs included."""
-    total: int
-    """Points in the grid."""
-    computed: int
-    """Points computed by this run so far."""
-    to_compute: int
-    """Points this run has to compute (missing when it started)."""
-    elapsed: float
-    """Seconds since this run started computing."""
-    warm_computed: int = 0
-    """Points computed when the first batch completed (that batch carries the workers' start-up)."""
-    warm_elapsed: float = 0.0
-    """Seconds elapsed when the first batch completed."""
-
-    @property
-    def rate(self) -> float:
-        """Points per second of this run, measured after the first batch when possible (0 before it)."""
-        n, t = self.computed - self.warm_computed, self.elapsed - self.warm_elapsed
-        if n > 0 and t > 0:
-            return n / t
-        return self.computed / self.elapsed if self.elapsed > 0 and self.computed else 0.0
-
-    @property
-    def eta(self) -> float | None:
-        """Estimated seconds remaining (None before the first batch)."""
-        r = self.rate
-        return (self.to_compute - self.computed) / r if r > 0 else None
-
-
 @dataclass(frozen=True)
 class AtlasRun:
     """What :func:`run_atlas` returns."""
@@ -78,7 +44,7 @@ class AtlasRun:
 
 
 def run_atlas(spec: AtlasSpec, out: str | Path, *, executor: ExecutorHandle | None = None,
-              batch_size: int | None = None, progress: Callable[[Progress], None] | None = None) -> AtlasRun:
+              batch_size: int | None = None, progress: ProgressCallback | None = None) -> AtlasRun:
     """Compute every grid point missing from ``out`` and write ``out/atlas.csv``.
 
     Rows reach ``out/partial.csv`` as their batch completes (in any order); ``atlas.csv`` is written at
@@ -103,7 +69,8 @@ def run_atlas(spec: AtlasSpec, out: str | Path, *, executor: ExecutorHandle | No
 
         def report() -> None:
             if progress is not None:
-                progress(Progress(store.done, spec.size, computed, len(todo), time.perf_counter() - t0, *warm))
+                progress(Progress(store.done, spec.size, time.perf_counter() - t0, resumed=resumed, warm_done=warm[0],
+                                  warm_elapsed=warm[1]))
 
         report()
         inflight: set[cf.Future] = set()

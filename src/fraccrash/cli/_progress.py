@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import sys
 import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..progress import Progress
 
 
 class ProgressBar:
@@ -67,8 +71,9 @@ class ProgressBar:
         except (AttributeError, OSError, ValueError):
             return 0
 
-    def __call__(self, done: int, total: int, note: str = "") -> None:
-        self.update(done, total, note)
+    def __call__(self, progress: Progress) -> None:
+        """The library's progress callback (:class:`fraccrash.progress.Progress`)."""
+        self.update(progress.done, progress.total, progress.note)
 
     def close(self) -> None:
         """End the display (the bar's line stays on screen)."""

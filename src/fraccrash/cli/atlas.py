@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     with make_executor(workers=args.workers, scheduler=args.scheduler) as handle:
         try:
             result = run_atlas(spec, out, executor=handle, batch_size=args.batch_size,
-                               progress=lambda p: bar.update(p.done, p.total))
+                               progress=bar)
         finally:
             bar.close()
     fig = atlas_plots.atlas_figure(spec, result.table, title=model.name)

@@ -199,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
     bar = ProgressBar("fit", unit="start")
     try:
         result = fit(model, data, free, scheme=args.scheme, dt=dt, bounds=bounds, seed=args.seed,
-                     starts=args.starts, profile=args.profile, progress=bar.update)
+                     starts=args.starts, profile=args.profile, progress=bar)
     finally:
         bar.close()
     doc = result.as_dict()

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         warm_up(two_rod_model(False), scheme, DT)
     bar = ProgressBar("reproduce", unit="fit")
     try:
-        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=workers, progress=bar.update)
+        rep = reproduce(scheme=scheme, dt=DT, seed=args.seed, workers=workers, progress=bar)
     finally:
         bar.close()
     files = {"summary.json": json_bytes(rep.summary(), "summary.json"), "report.md": report_markdown(rep).encode()}

@@ -3,8 +3,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
 import math
+import time
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from scipy import optimize, stats
@@ -12,6 +13,7 @@ from scipy import optimize, stats
 from ..data import Dataset
 from ..errors import InputError
 from ..model import Model
+from ..progress import Progress, ProgressCallback
 from ..rheology import check_finite
 from ..schemes import Scheme, get_scheme
 from .evaluation import FIT_SCHEME, model_series
@@ -20,8 +22,6 @@ from .space import _Space
 from .uncertainty import _bound_warnings, _covariance, _jacobian, _profile
 
 
-Progress = Callable[[int, int], None]
-"""Progress callback: (units done, units in total)."""
 CORRELATION_WARN = 0.95
 """|correlation| above which a pair of parameters is reported as strongly correlated."""
 MU_PLAUSIBLE = 1.0
@@ -41,7 +41,7 @@ GRID_SNAPPED = frozenset({"paper"})
 def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Scheme | None = FIT_SCHEME,
         dt: float | None = None, bounds: Mapping[str, tuple[float, float]] | None = None, seed: int = 0,
         starts: int = 8, profile: bool = False, extra_starts: Sequence[Mapping[str, float]] = (),
-        explore_dt: float | None = None, progress: Progress | None = None) -> FitResult:
+        explore_dt: float | None = None, progress: ProgressCallback | None = None) -> FitResult:
     """Fit the ``free`` parameters of ``model`` to ``data`` (dimensionless) by bounded least squares.
 
     ``starts`` is the number of multi-start points (the model's own values are the first; the others
@@ -88,11 +88,13 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     total = len(pts) + keep + n_profile
     done = 0
 
+    t0 = time.perf_counter()
+
     def tick(k: int = 1) -> None:
         nonlocal done
         done += k
         if progress:
-            progress(min(done, total), total)
+            progress(Progress(min(done, total), total, time.perf_counter() - t0))
 
     def solve(x0: np.ndarray, iters: int, tol: float, fun=residual) -> optimize.OptimizeResult:
         # max_nfev counts iterations here: the finite-difference Jacobian's evaluations are not included
