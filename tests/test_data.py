@@ -28,10 +28,10 @@ def _raw(name: str) -> tuple[list[str], np.ndarray]:
 def test_tables_are_the_papers():
     t1, t2 = paper_data("table1"), paper_data("table2")
     np.testing.assert_array_equal(t1.t, TABLE1_T)
-    np.testing.assert_array_equal(t1.x, TABLE1_X)
+    np.testing.assert_array_equal(t1.values, TABLE1_X)
     np.testing.assert_array_equal(t2.t, TABLE2_T)
-    np.testing.assert_array_equal(t2.x, TABLE2_X)
-    assert (t1.t[-1], t1.x[-1]) == (t2.t[0], t2.x[0]) == (0.046, 0.0440)
+    np.testing.assert_array_equal(t2.values, TABLE2_X)
+    assert (t1.t[-1], t1.values[-1]) == (t2.t[0], t2.values[0]) == (0.046, 0.0440)
 
 
 def test_all_is_the_union_with_the_shared_point_once():
@@ -40,7 +40,7 @@ def test_all_is_the_union_with_the_shared_point_once():
     x = np.concatenate([TABLE1_X, TABLE2_X[1:]])
     assert len(a) == 14
     np.testing.assert_array_equal(a.t, t)
-    np.testing.assert_array_equal(a.x, x)
+    np.testing.assert_array_equal(a.values, x)
 
 
 @pytest.mark.parametrize("name,t,x", [("table1", TABLE1_T, TABLE1_X), ("table2", TABLE2_T, TABLE2_X)])
@@ -51,7 +51,7 @@ def test_si_files_are_the_tables_scaled(name, t, x):
     np.testing.assert_allclose(rows[:, 1], x * V0**2 / G, rtol=1e-9, atol=0)
     back = paper_data(name, si=True)
     np.testing.assert_allclose(back.t, t, rtol=1e-9, atol=1e-15)
-    np.testing.assert_allclose(back.x, x, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(back.values, x, rtol=1e-9, atol=1e-15)
     assert back.units == PAPER_UNITS
 
 
@@ -61,7 +61,7 @@ def test_si_csv_needs_and_uses_units(tmp_path):
     units = SIUnits(mass=1200.0, v0=10.0, g=9.81)
     d = load_csv(p, units=units)
     np.testing.assert_allclose(d.t, [0.04 * 9.81 / 10.0, 0.08 * 9.81 / 10.0])
-    np.testing.assert_allclose(d.x, [0.5 * 9.81 / 100.0, 1.0 * 9.81 / 100.0])
+    np.testing.assert_allclose(d.values, [0.5 * 9.81 / 100.0, 1.0 * 9.81 / 100.0])
     with pytest.raises(InputError, match="need the scales"):
         load_csv(p)
 
@@ -71,7 +71,7 @@ def test_dimensionless_csv_with_bom_blank_lines_and_spaces(tmp_path):
     p.write_bytes("\ufeff x , t \n0.0, 0\n\n0.01 ,0.011\n".encode())
     d = load_csv(p)
     np.testing.assert_array_equal(d.t, [0.0, 0.011])
-    np.testing.assert_array_equal(d.x, [0.0, 0.01])
+    np.testing.assert_array_equal(d.values, [0.0, 0.01])
     assert not d.t.flags.writeable
 
 

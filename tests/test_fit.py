@@ -93,7 +93,7 @@ def test_stderr_matches_the_scatter_over_noise_realisations():
 def test_covariance_matches_curve_fit():
     r = _mc_fit(7)
     f = lambda tt, tx, tf: model_displacement(one_rod_model(1.0, tx, tf, 1.0), tt, dt=1e-4)[0]  # noqa: E731
-    p, cov = curve_fit(f, T_MC, _noisy(T_MC, X_MC, 7).x, p0=[r.params["rod.tau_x"], r.params["rod.tau_f"]],
+    p, cov = curve_fit(f, T_MC, _noisy(T_MC, X_MC, 7).values, p0=[r.params["rod.tau_x"], r.params["rod.tau_f"]],
                        method="trf", diff_step=1e-6)
     np.testing.assert_allclose(p, [r.params["rod.tau_x"], r.params["rod.tau_f"]], rtol=1e-4)
     np.testing.assert_allclose(np.sqrt(np.diag(cov)), [r.stderr["rod.tau_x"], r.stderr["rod.tau_f"]], rtol=0.02)
@@ -130,7 +130,7 @@ def test_phase1_table1_reveals_what_five_points_cannot_determine():
     assert any("eq. 9" in w for w in r.warnings)
     # no model with compressive rods can pass above x = t: Table 1's points 2 and 3 do, which bounds the SSE
     d = paper_data("table1")
-    assert r.sse >= np.sum(np.clip(d.x - d.t, 0, None) ** 2)
+    assert r.sse >= np.sum(np.clip(d.values - d.t, 0, None) ** 2)
 
 
 def test_seed_reproducibility_and_immutability():
@@ -142,18 +142,18 @@ def test_seed_reproducibility_and_immutability():
         a.params["rod.tau_x"] = 1.0
     with pytest.raises(AttributeError):
         a.sse = 0.0
-    assert not a.x_fit.flags.writeable
+    assert not a.fit_values.flags.writeable
 
 
 def test_goodness_of_fit_definitions():
     r = _mc_fit(9)
     n, k = 20, 2
     assert r.n == n
-    assert r.nrmse == pytest.approx(math.sqrt(r.sse / n) / (r.x_data.max() - r.x_data.min()), rel=1e-12)
+    assert r.nrmse == pytest.approx(math.sqrt(r.sse / n) / (r.data_values.max() - r.data_values.min()), rel=1e-12)
     assert r.aic == pytest.approx(n * math.log(r.sse / n) + 2 * k, rel=1e-12)
     assert r.bic == pytest.approx(n * math.log(r.sse / n) + k * math.log(n), rel=1e-12)
     assert r.aicc == pytest.approx(r.aic + 2 * k * (k + 1) / (n - k - 1), rel=1e-12)
-    assert r.sse == pytest.approx(float(np.sum((r.x_fit - r.x_data) ** 2)), rel=1e-12)
+    assert r.sse == pytest.approx(float(np.sum((r.fit_values - r.data_values) ** 2)), rel=1e-12)
 
 
 @pytest.mark.parametrize("mu", [0.2, 2.0, 15.0])
@@ -200,7 +200,7 @@ def test_bad_requests_are_input_errors():
     with pytest.raises(InputError, match="engage_time"):
         fit(m, d, ["short.gap"])
     with pytest.raises(InputError, match="rows"):
-        fit(m, Dataset(d.t[:3], d.x[:3], "short"), ["short.alpha", "short.tau_x", "short.tau_f", "friction.mu"])
+        fit(m, Dataset(d.t[:3], d.values[:3], "short"), ["short.alpha", "short.tau_x", "short.tau_f", "friction.mu"])
 
 
 REQUIRED = {"params", "stderr", "ci95", "correlation", "sse", "nrmse", "aic", "bic", "nfev", "warnings"}

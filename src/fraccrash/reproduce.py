@@ -341,7 +341,7 @@ def _fit_block(r: FitResult, params: tuple[str, ...], sse_paper: float | None, d
     vals = {p: r.model.value(p) for p in params}
     d = r.as_dict()
     out = {"params": vals, "free": list(r.free), "sse": r.sse, "nrmse": r.nrmse,
-           "nrmse_mean": math.sqrt(r.sse / r.n) / float(np.mean(data.x)),
+           "nrmse_mean": math.sqrt(r.sse / r.n) / float(np.mean(data.values)),
            "stderr": d["stderr"], "ci95": d["ci95"], "aic": d["aic"], "bic": d["bic"], "dof": r.dof,
            "nfev": r.nfev, "warnings": list(r.warnings)}
     if r.profiles:
@@ -366,7 +366,7 @@ def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0,
     for case in cases():
         ev = evaluate(case.model, data[case.data], scheme=scheme, dt=dt)
         paper = {"params": {p: case.model.value(p) for p in case.params}, "sse": ev.sse, "nrmse": ev.nrmse,
-                 "nrmse_mean": ev.rmse / float(np.mean(data[case.data].x))}
+                 "nrmse_mean": ev.rmse / float(np.mean(data[case.data].values))}
         label = case.id if case.stage1 is None else case.stage1 + "/stage2"
         r = fits[label]
         refit = _fit_block(r, case.params, ev.sse, data[case.data])

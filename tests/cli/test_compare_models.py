@@ -57,7 +57,7 @@ def test_compare_models_on_nhtsa_7504(run):
     units = fit_units(pp, None, 1330.0)
     data = comparison_data(pp, m, units)
     t_s = data.t * units.time
-    v = data.x * units.v0
+    v = data.values * units.v0
     slope = np.polyfit(t_s, v, 1)   # constant deceleration: the crudest pulse model
     rmse_line = math.sqrt(np.mean((np.polyval(slope, t_s) - v) ** 2))
     for row in rows:

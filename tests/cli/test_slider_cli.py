@@ -139,7 +139,7 @@ def test_fit_recovers_a_yield_force():
     truth = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),),
                   simulation=Simulation(1.0, 1e-3))
     t = np.linspace(0.02, 0.8, 40)
-    data = Dataset(t=t, x=model_displacement(truth, t)[0], source="synthetic")
+    data = Dataset(t=t, values=model_displacement(truth, t)[0], source="synthetic")
     start = truth.with_values({"a.yield_force": 2.5})
     res = fit(start, data, ["a.yield_force"], seed=1)
     assert res.params["a.yield_force"] == pytest.approx(1.5, rel=1e-6)

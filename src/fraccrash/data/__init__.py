@@ -56,13 +56,13 @@ class Dataset:
     """A measured quantity of the block against time, dimensionless (eq. 6). Immutable.
 
     Usually the displacement (the paper's tables); crash-test pulses give velocity or acceleration too
-    (:attr:`quantity`). The values are in ``x`` whatever they measure, dimensionless: x = x_m g / v0^2,
+    (:attr:`quantity`). The measured values are in :attr:`values`, dimensionless: x = x_m g / v0^2,
     v = v_m_s / v0, a = a_m_s2 / g.
     """
 
     t: np.ndarray
     """Times, strictly increasing, >= 0 (read-only)."""
-    x: np.ndarray
+    values: np.ndarray
     """The measured values at those times (read-only): displacement unless :attr:`quantity` says else."""
     source: str
     """Where the data came from (a file name or ``paper:table1`` ...)."""
@@ -71,28 +71,28 @@ class Dataset:
     window: tuple[float, float] | None = field(default=None)
     """The dimensionless time window the points were selected with, if any."""
     quantity: str = "displacement"
-    """What ``x`` holds: one of :data:`QUANTITIES`."""
+    """What :attr:`values` holds: one of :data:`QUANTITIES`."""
 
     def __post_init__(self) -> None:
         if self.quantity not in QUANTITIES:
             raise InputError("quantity", f"must be one of {', '.join(QUANTITIES)}, got {self.quantity!r}")
         t = np.array(self.t, dtype=float)
-        x = np.array(self.x, dtype=float)
+        x = np.array(self.values, dtype=float)
         if t.ndim != 1 or t.shape != x.shape:
-            raise InputError("data", "t and x must be 1-D arrays of the same length")
+            raise InputError("data", "t and values must be 1-D arrays of the same length")
         _check_values(t, x, self.source)
         t.setflags(write=False)
         x.setflags(write=False)
         object.__setattr__(self, "t", t)
-        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "values", x)
 
     def __len__(self) -> int:
         return int(self.t.size)
 
     @property
-    def x_range(self) -> float:
-        """max(x) - min(x): the normaliser of the NRMSE."""
-        return float(self.x.max() - self.x.min()) if self.t.size else 0.0
+    def value_range(self) -> float:
+        """max(values) - min(values): the normaliser of the NRMSE."""
+        return float(self.values.max() - self.values.min()) if self.t.size else 0.0
 
     def select(self, t0: float, t1: float) -> Dataset:
         """The points with t0 <= t <= t1 (dimensionless), as a new dataset."""
@@ -101,14 +101,14 @@ class Dataset:
         keep = (self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12)
         if not keep.any():
             raise InputError("window", f"no data point in [{t0:g}, {t1:g}]", self.source)
-        return Dataset(self.t[keep], self.x[keep], self.source, self.units, (t0, t1), self.quantity)
+        return Dataset(self.t[keep], self.values[keep], self.source, self.units, (t0, t1), self.quantity)
 
     def merged(self, other: Dataset, source: str | None = None) -> Dataset:
-        """Union of two datasets; a time present in both must carry the same x and is kept once."""
+        """Union of two datasets; a time present in both must carry the same value and is kept once."""
         if other.quantity != self.quantity:
             raise InputError("data", f"cannot merge {self.quantity} with {other.quantity} data")
         t = np.concatenate([self.t, other.t])
-        x = np.concatenate([self.x, other.x])
+        x = np.concatenate([self.values, other.values])
         order = np.argsort(t, kind="stable")
         t, x = t[order], x[order]
         dup = np.flatnonzero(np.diff(t) <= 1e-12)
@@ -122,7 +122,7 @@ class Dataset:
     def as_si(self, units: SIUnits) -> dict[str, np.ndarray]:
         """The points in SI (``time_s`` and ``displacement_m``, ``velocity_m_s`` or ``accel_m_s2``)."""
         scale = getattr(units, _SI_SCALE[self.quantity])
-        return {"time_s": self.t * units.time, _SI_NAME[self.quantity]: self.x * scale}
+        return {"time_s": self.t * units.time, _SI_NAME[self.quantity]: self.values * scale}
 
 
 def _check_values(t: np.ndarray, x: np.ndarray, source: str) -> None:

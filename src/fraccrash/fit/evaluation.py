@@ -95,8 +95,8 @@ class Evaluation:
     """RMSE / (max(x_data) - min(x_data))."""
     rmse: float
     """sqrt(SSE / n)."""
-    x_model: np.ndarray
-    """Model displacement at the data times."""
+    model_values: np.ndarray
+    """The model's values of the data's quantity at the data times."""
     result: SimulationResult
     """The simulation behind it."""
 
@@ -105,7 +105,7 @@ def evaluate(model: Model, data: Dataset, *, scheme: str | Scheme | None = FIT_S
              dt: float | None = None) -> Evaluation:
     """SSE and NRMSE of ``model`` on ``data`` (no fitting)."""
     xm, res = model_series(model, data.t, data.quantity, scheme=scheme, dt=dt)
-    sse = float(np.sum((xm - data.x) ** 2))
+    sse = float(np.sum((xm - data.values) ** 2))
     rmse = math.sqrt(sse / len(data))
-    return Evaluation(sse=sse, nrmse=rmse / data.x_range if data.x_range > 0 else math.nan, rmse=rmse,
-                      x_model=xm, result=res)
+    return Evaluation(sse=sse, nrmse=rmse / data.value_range if data.value_range > 0 else math.nan, rmse=rmse,
+                      model_values=xm, result=res)

@@ -88,16 +88,16 @@ class FitResult:
     the starts that were continued, after convergence."""
     t: np.ndarray
     """Data times (read-only)."""
-    x_data: np.ndarray
-    """Data displacement (read-only)."""
-    x_fit: np.ndarray
-    """Fitted displacement at the data times (read-only)."""
+    data_values: np.ndarray
+    """The data's values (read-only): displacement, velocity or acceleration (:attr:`quantity`)."""
+    fit_values: np.ndarray
+    """The fitted model's values of the same quantity at the data times (read-only)."""
     profiles: Mapping[str, Profile] | None = None
     """Profile likelihoods, when requested."""
     data_source: str = ""
     """Where the data came from."""
     quantity: str = "displacement"
-    """What was fitted: the block's displacement, velocity or acceleration (``x_data``/``x_fit`` hold it)."""
+    """What was fitted: the block's displacement, velocity or acceleration (``data_values``/``fit_values``)."""
     data_units: SIUnits | None = None
     """The SI scales of the data, when it came in SI (SSE and parameters are then also given in SI)."""
 
@@ -110,7 +110,7 @@ class FitResult:
         object.__setattr__(self, "correlation", ro({k: ro(v) for k, v in self.correlation.items()}))
         if self.profiles is not None:
             object.__setattr__(self, "profiles", ro(self.profiles))
-        for name in ("t", "x_data", "x_fit"):
+        for name in ("t", "data_values", "fit_values"):
             object.__setattr__(self, name, _ro(np.array(getattr(self, name), dtype=float)))
         object.__setattr__(self, "warnings", tuple(self.warnings))
         object.__setattr__(self, "start_sse", tuple(self.start_sse))
@@ -148,7 +148,7 @@ class FitResult:
             "start_sse": list(self.start_sse), "data": self.data_source, "units": "dimensionless",
             "quantity": self.quantity,
             **(self._si() if self.data_units is not None else {}),
-            "residuals": {"t": self.t.tolist(), "x_data": self.x_data.tolist(), "x_fit": self.x_fit.tolist()},
+            "residuals": {"t": self.t.tolist(), "x_data": self.data_values.tolist(), "x_fit": self.fit_values.tolist()},
             **({"profile": {k: p.as_dict() for k, p in self.profiles.items()}} if self.profiles else {}),
         }
 

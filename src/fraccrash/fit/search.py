@@ -74,8 +74,8 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
         values = space.values(theta)
         m = model.with_values(values)
         if not engage:
-            return model_series(m, data.t, data.quantity, scheme=method, dt=step)[0] - data.x
-        return _blend_engagement(m, values, engage, data.t, method, step, data.quantity) - data.x
+            return model_series(m, data.t, data.quantity, scheme=method, dt=step)[0] - data.values
+        return _blend_engagement(m, values, engage, data.t, method, step, data.quantity) - data.values
 
     def coarse(theta: np.ndarray) -> np.ndarray:
         return residual(theta, h_explore)
@@ -176,7 +176,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
         tick(total)
 
     fitted = model.with_values(values)
-    x_fit = r_opt + data.x
+    fit_values = r_opt + data.values
     aic, aicc, bic = information_criteria(sse, n, p)
     rmse = math.sqrt(sse / n)
     return FitResult(
@@ -184,11 +184,11 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
         stderr={k: float(se[i]) for i, k in enumerate(names)},
         ci95={k: (values[k] - tq * se[i], values[k] + tq * se[i]) for i, k in enumerate(names)},
         correlation={a: {b: float(corr[i, j]) for j, b in enumerate(names)} for i, a in enumerate(names)},
-        sse=sse, nrmse=rmse / data.x_range if data.x_range > 0 else math.nan, aic=aic, aicc=aicc, bic=bic,
+        sse=sse, nrmse=rmse / data.value_range if data.value_range > 0 else math.nan, aic=aic, aicc=aicc, bic=bic,
         n=n, dof=dof, nfev=counter[0], warnings=tuple(warnings), model=fitted,
         scheme=scheme, dt=h, seed=seed, start_sse=tuple(start_sse),
-        t=data.t, x_data=data.x, x_fit=x_fit, profiles=profiles, data_source=data.source, quantity=data.quantity,
-        data_units=data.units)
+        t=data.t, data_values=data.values, fit_values=fit_values, profiles=profiles, data_source=data.source,
+        quantity=data.quantity, data_units=data.units)
 
 
 def _blend_engagement(model: Model, values: Mapping[str, float], engage: list[str], t: np.ndarray,

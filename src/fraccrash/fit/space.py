@@ -92,7 +92,7 @@ class _Space:
             if key in ("alpha", "tau_x", "eps", "mu", "yield_force", "hardening"):
                 lo, hi = user.get(name, DEFAULT_BOUNDS[key])
             elif key == "gap":
-                lo, hi = user.get(name, (0.0, float(data.x.max())))
+                lo, hi = user.get(name, (0.0, float(data.values.max())))
             else:  # engage_time
                 lo, hi = user.get(name, (0.0, float(data.t.max())))
             if key == "alpha" and not (0 < lo and hi <= 1):

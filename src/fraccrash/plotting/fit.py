@@ -54,10 +54,10 @@ def fit_figure(result: FitResult, start: Model | None = None, title: str = "") -
     ax.plot(tt * t_scale, yf * scale, color="tab:blue", label="fit")
     marker = "o" if result.t.size <= 200 else "."
     td = result.t * t_scale
-    ax.plot(td, result.x_data * scale, marker, color="black", ms=4 if marker == "o" else 2, label="data")
+    ax.plot(td, result.data_values * scale, marker, color="black", ms=4 if marker == "o" else 2, label="data")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    res = (result.x_fit - result.x_data) * scale
+    res = (result.fit_values - result.data_values) * scale
     axr.axhline(0, color="gray", lw=0.6)
     axr.grid(alpha=0.3)
     if u is None:

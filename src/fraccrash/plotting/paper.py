@@ -30,8 +30,8 @@ def _curve(model: Model, t_max: float, scheme: str, dt: float):
 
 
 def _experiment(ax, data, label="experimental [6]") -> None:
-    ax.plot(data.t, data.x, "--", color="black", lw=1)
-    ax.plot(data.t, data.x, "o", color="black", ms=4, mfc="white", label=label)
+    ax.plot(data.t, data.values, "--", color="black", lw=1)
+    ax.plot(data.t, data.values, "o", color="black", ms=4, mfc="white", label=label)
 
 
 def _finish(ax, xlabel="t", ylabel="x") -> None:
@@ -72,7 +72,7 @@ def fig4(rep: Reproduction):
     tt = np.linspace(0, T1, 50)
     ax.plot(tt, tt, color="gray", lw=0.8, ls=":", label="x = t (no deceleration)")
     _experiment(ax, data)
-    axd.plot(data.t, data.t - data.x, "o", color="black", ms=4, mfc="white")
+    axd.plot(data.t, data.t - data.values, "o", color="black", ms=4, mfc="white")
     axd.axhline(0, color="gray", lw=0.8, ls=":")
     axd.set_ylabel("t - x (crush lost to deceleration)")
     axd.annotate("points below 0 need x > t:\nfaster than the impact speed", xy=(0.015, -0.0007),

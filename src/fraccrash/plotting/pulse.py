@@ -99,7 +99,7 @@ def comparison_figure(comp, title: str = ""):
     fig = Figure(figsize=(8.0, 7.0), layout="constrained")
     ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.6]})
     t_ms = comp.data.t * u.time * 1e3
-    ax.plot(t_ms, comp.data.x * u.v0, "o", color="black", ms=3, label="measured", zorder=5)
+    ax.plot(t_ms, comp.data.values * u.v0, "o", color="black", ms=3, label="measured", zorder=5)
     tt = np.linspace(0.0, float(comp.data.t[-1]), 400)
     best = comp.best.name
     for f, color in zip(comp.fits, _COLORS):
@@ -108,7 +108,7 @@ def comparison_figure(comp, title: str = ""):
         lw = 2.2 if f.name == best else 1.1
         ax.plot(tt * u.time * 1e3, y * u.v0, color=color, lw=lw,
                 label=f"{f.name}: RMSE {f.rmse_si:.3f} m/s, AICc {r.aicc:.1f}")
-        axr.plot(t_ms, (r.x_fit - r.x_data) * u.v0, color=color, lw=lw)
+        axr.plot(t_ms, (r.fit_values - r.data_values) * u.v0, color=color, lw=lw)
     ax.axhline(0, color="gray", lw=0.5)
     ax.set_ylabel("vehicle velocity [m/s]")
     ax.grid(alpha=0.3)

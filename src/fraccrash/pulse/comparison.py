@@ -189,7 +189,7 @@ def comparison_data(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, spacing_
     step = max(1, int(round(spacing_s / p.dt)))
     full = dataset_from_pulse(p, "velocity", units)
     keep = np.arange(0, len(full), step)
-    data = Dataset(full.t[keep], full.x[keep], source=full.source, units=units, quantity="velocity")
+    data = Dataset(full.t[keep], full.values[keep], source=full.source, units=units, quantity="velocity")
     t_end = (m.separation_time_s if m.separation_time_s is not None else float(p.t[-1])) / units.time
     return data.select(0.0, t_end)
 
