@@ -46,7 +46,7 @@ def test_every_refit_is_at_least_as_good_as_the_paper(rep):
 
 def test_staged_fits_take_the_longer_rod_from_phase_1(rep):
     for case, stage1 in (("two-rod-fractional", "phase1-fractional"), ("two-rod-classical", "phase1-classical")):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         for name, v in rep.fits[stage1].params.items():
             assert c["refit"]["params"][name] == v
         assert c["refit"]["params"]["short.engage_time"] == 0.046 and c["refit"]["params"]["long.eps"] == 1.0
@@ -98,7 +98,7 @@ def test_the_papers_figures_with_its_algorithm():
 
 def test_about_one_percent_is_rmse_over_the_mean(rep):
     for case in ("two-rod-fractional", "two-rod-classical"):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         assert 0.005 < c["paper"]["nrmse_mean"] < 0.02
         assert c["paper"]["nrmse"] > 0.04   # by the data's range it is several times larger
 

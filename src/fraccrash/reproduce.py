@@ -139,6 +139,14 @@ def cases() -> tuple[Case, ...]:
     )
 
 
+def case_by_id(case_id: str) -> Case:
+    """The paper's case called ``case_id`` (one of the ids of :func:`cases`)."""
+    for c in cases():
+        if c.id == case_id:
+            return c
+    raise InputError("case", f"unknown case {case_id!r} (one of {', '.join(c.id for c in cases())})")
+
+
 # -- work units ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class _Fit:
@@ -309,6 +317,13 @@ class Reproduction:
     elapsed_s: float
     """Wall time of the computation."""
 
+    def case(self, case_id: str) -> dict:
+        """The entry of :attr:`cases` with this ``id``."""
+        for c in self.cases:
+            if c["id"] == case_id:
+                return c
+        raise InputError("case", f"unknown case {case_id!r} (one of {', '.join(c['id'] for c in self.cases)})")
+
     def summary(self) -> dict:
         """The content of summary.json."""
         return {"scheme": self.scheme, "dt": self.dt, "seed": self.seed, "nrmse_definition": NRMSE_DEFINITION,
@@ -389,7 +404,7 @@ def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0,
                        "our_staged_sse": staged_all.sse, "figures": _figures(g.model, scheme, dt)})
 
     comparison = _comparison(fits, data["all"], scheme, dt)
-    paper_figures = {"reported": dict(cases()[3].reported or {}),
+    paper_figures = {"reported": dict(case_by_id("two-rod-fractional").reported or {}),
                      "paper_scheme": _figures(two_rod_model(False), "paper", dt),
                      "gl_scheme": _figures(two_rod_model(False), "gl", dt)}
     return Reproduction(scheme=scheme, dt=dt, seed=seed, cases=tuple(case_rows), global_fit=global_fit,
@@ -530,7 +545,7 @@ def report_markdown(rep: Reproduction) -> str:
     for key, label in _LABELS.items():
         L.append(f"| {label} | {_g(pf['reported'].get(key), 5)} | {_g(pf['paper_scheme'].get(key), 5)} | "
                  f"{_g(pf['gl_scheme'].get(key), 5)} |")
-    two = [c for c in rep.cases if c["id"] == "two-rod-fractional"][0]
+    two = rep.case("two-rod-fractional")
     L += ["", f"With our staged refit (scheme `{rep.scheme}`): " + ", ".join(
         f"{k} = {_g(two['refit']['figures'].get(k), 4)}" for k in _LABELS) + ".", ""]
     g = rep.global_fit
@@ -540,7 +555,7 @@ def report_markdown(rep: Reproduction) -> str:
           f"(NRMSE {100 * g['nrmse']:.2f}%, dof {g['dof']}). Its impact: T1 = {_g(g['figures']['T1'])}, "
           f"T2 = {_g(g['figures']['T2'])}, script `{g['figures']['script']}`.", "",
           "| parameter | paper (staged) | global fit |", "|---|---|---|"]
-    paper_two = rep.cases[3]["paper"]["params"]
+    paper_two = rep.case("two-rod-fractional")["paper"]["params"]
     for name, v in g["params"].items():
         L.append(f"| `{name}` | {_g(paper_two[name], 5)} | {_pm(v, g['stderr'].get(name))} |")
     if g["warnings"]:

@@ -44,7 +44,7 @@ def _finish(ax, xlabel="t", ylabel="x") -> None:
 def fig3(rep: Reproduction):
     """Fig. 3: one rod on all data."""
     fig, ax = _subplots(figsize=(6.5, 4.5))
-    c = rep.cases[0]
+    c = rep.case("one-rod-fractional")
     ax.plot(*_curve(one_rod_model(), T_END, rep.scheme, rep.dt), color="tab:blue",
             label="paper's parameters (alpha=0.999, tau_x=24.886, tau_f=0.047)")
     ax.plot(*_curve(rep.fits["one-rod-fractional"].model, T_END, rep.scheme, rep.dt), color="tab:orange",
