@@ -31,11 +31,6 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-@pytest.fixture(scope="module")
-def two_rod():
-    return fc.load_model(TWO_ROD)
-
-
 # -- grid -------------------------------------------------------------------------------------------------
 def test_linear_and_log_axes_hold_the_closed_form_values():
     a = atlas.parse_vary("friction.mu=0:10:6")

@@ -54,6 +54,7 @@ def test_stop_in_a_step_that_starts_at_rest(dt):
     assert np.all(np.diff(r.energy.friction) >= -1e-15) and r.invariants.ok
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["one-rod", "paper-two-rod-classical", "paper-two-rod-fractional"])
 def test_threshold_scan(name):
     """mu = F(T2)(1 - d), d = 1e-2 ... 1e-8: friction work never decreases; alpha = 1: the exact script."""

@@ -15,6 +15,8 @@ from fraccrash.progress import Progress
 from fraccrash.reproduce import _figures, report_markdown, reproduce, two_rod_model
 from paper_data import PAPER_F_T, PAPER_SEPARATION, PAPER_T2, PAPER_V_T
 
+pytestmark = pytest.mark.slow  # one reproduction (~15 s) and a two-worker one (~40 s)
+
 IDS = ["one-rod-fractional", "phase1-fractional", "phase1-classical", "two-rod-fractional", "two-rod-classical"]
 
 

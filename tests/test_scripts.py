@@ -11,11 +11,6 @@ from fraccrash import EventKind, Script
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.fixture(scope="module")
-def two_rod():
-    return fc.load_model(EXAMPLES / "paper-two-rod-fractional.toml")
-
-
 @pytest.fixture(params=["gl", "pt2"], autouse=True)
 def scheme(request, monkeypatch):
     """Every script test runs with both consistent schemes."""

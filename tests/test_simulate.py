@@ -1,7 +1,5 @@
 """``simulate``: the scheme given by name, by class or as a configured object (as solve_ivp takes a method)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -9,11 +7,8 @@ import fraccrash as fc
 from fraccrash.result import Status
 from fraccrash.schemes import GLScheme, PT2Scheme
 
-TWO_ROD = Path(__file__).resolve().parents[1] / "examples" / "paper-two-rod-fractional.toml"
-
-
-def test_a_scheme_by_name_class_or_configured_object():
-    m = fc.load_model(TWO_ROD)
+def test_a_scheme_by_name_class_or_configured_object(two_rod):
+    m = two_rod
     by_name = fc.simulate(m, scheme="pt2", dt=1e-3)
     for scheme in (PT2Scheme, PT2Scheme()):
         r = fc.simulate(m, scheme=scheme, dt=1e-3)
@@ -28,24 +23,24 @@ def test_a_scheme_by_name_class_or_configured_object():
 
 @pytest.mark.parametrize("bad, rule", [(3, "must be a scheme name or a fraccrash.schemes.Scheme"),
                                        ("rk4", "unknown scheme 'rk4'"), (object, "must be a scheme name")])
-def test_anything_else_is_refused_by_name(bad, rule):
+def test_anything_else_is_refused_by_name(two_rod, bad, rule):
     with pytest.raises(fc.InputError, match=f"^scheme: {rule}"):
-        fc.simulate(fc.load_model(TWO_ROD), scheme=bad)
+        fc.simulate(two_rod, scheme=bad)
 
 
-def test_status_is_an_enumeration_and_the_figures_are_named_records():
-    r = fc.simulate(fc.load_model(TWO_ROD), dt=1e-3, t_end=1.0)
+def test_status_is_an_enumeration_and_the_figures_are_named_records(two_rod):
+    r = fc.simulate(two_rod, dt=1e-3, t_end=1.0)
     assert r.status is Status.CAPTURE and r.status == "impact ended: capture" and r.status.success
     assert r.message == r.status.message == "impact ended: capture"
     assert r.max_crush.x == r.x.max() and r.max_crush.t == r.t[np.argmax(r.x)]
     t, x = r.max_crush
     assert (t, x) == tuple(r.max_crush)
     assert r.final == (r.t[-1], r.x[-1], r.v[-1]) and r.final.v == r.v[-1]
-    assert fc.simulate(fc.load_model(TWO_ROD), dt=1e-3, t_end=0.05).status is Status.T_END
+    assert fc.simulate(two_rod, dt=1e-3, t_end=0.05).status is Status.T_END
 
 
-def test_the_energy_account_is_computed_when_first_asked_for():
-    r = fc.simulate(fc.load_model(TWO_ROD), dt=1e-3)
+def test_the_energy_account_is_computed_when_first_asked_for(two_rod):
+    r = fc.simulate(two_rod, dt=1e-3)
     assert "energy" not in vars(r) and "invariants" not in vars(r)
     assert r.invariants.ok and "energy" in vars(r)      # the invariants need the account
     assert r.energy is r.energy                          # computed once

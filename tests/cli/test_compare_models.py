@@ -31,6 +31,7 @@ def run(tmp_path_factory):
     return out, main(["compare-models", "--data", str(example_path()), "--out", str(out), "--starts", "3", *FLAGS])
 
 
+@pytest.mark.slow
 def test_compare_models_on_nhtsa_7504(run):
     out, code = run
     assert code == 0

@@ -145,6 +145,7 @@ def test_fit_recovers_a_yield_force():
     assert res.params["a.yield_force"] == pytest.approx(1.5, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_compare_models_with_sliders_on_nhtsa_7504(tmp_path, capsys):
     """`fraccrash compare-models --sliders`: the ten rows of issue 11 with the predicted permanent crush."""
     import math

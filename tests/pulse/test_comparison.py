@@ -22,6 +22,7 @@ def comparison():
     return compare_models(p, metrics_of(p), fit_units(p, None, model.units.mass), starts=3, spacing_s=2e-3)
 
 
+@pytest.mark.slow
 def test_the_fractional_two_rod_model_wins_on_its_own_pulse(comparison):
     """Measured: RMSE 0.0003 m/s for two fractional rods against 0.0089 (standard Zener) and 0.0172
     (Kelvin-Voigt) for two rods, 0.92-0.95 m/s for one rod."""

@@ -133,6 +133,7 @@ def test_scripts_agree_between_steps_and_schemes(runs):
     assert len(undecided) <= 2, undecided
 
 
+@pytest.mark.slow
 def test_classical_models_match_the_hybrid_reference(runs):
     checked = 0
     for seed, m, _, _, _ in runs:
