@@ -63,6 +63,20 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
     Process-pool workers are started with ``spawn``: forking a process that runs threads (a Dask client,
     a test harness) can deadlock, and each worker loads the numba cache once anyway. A Dask cluster's
     workers need fraccrash installed; each runs a batch per thread.
+
+    Parameters
+    ----------
+    workers
+        Local worker processes (>= 1); None: none.
+    scheduler
+        A Dask scheduler address ``[tcp://]HOST:PORT``; None: none.
+    connect_timeout
+        Seconds to wait for the Dask scheduler.
+
+    Returns
+    -------
+    ExecutorHandle
+        The executor and its number of slots; close it (or use it as a context manager).
     """
     if workers is not None and scheduler is not None:
         raise InputError("workers", "give `workers` (local processes) or `scheduler` (Dask), not both")

@@ -34,7 +34,18 @@ _UNITS = {"system": True, "mass": True, "v0": True, "g": False}
 
 
 def load_model(path: str | Path) -> Model:
-    """Read a model file; raise :class:`InputError` (one line, naming the field) on any problem."""
+    """Read a model file; raise :class:`InputError` (one line, naming the field) on any problem.
+
+    Parameters
+    ----------
+    path
+        A TOML model file (schema in the module docstring; UTF-8, a byte-order mark is accepted).
+
+    Returns
+    -------
+    Model
+        The validated model, dimensionless; an SI file's scales are kept in ``model.units``.
+    """
     path = Path(path)
     source = str(path)
     try:
@@ -57,7 +68,19 @@ def load_model(path: str | Path) -> Model:
 
 
 def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
-    """Build a :class:`Model` from the parsed TOML tables (same rules as :func:`load_model`)."""
+    """Build a :class:`Model` from the parsed TOML tables (same rules as :func:`load_model`).
+
+    Parameters
+    ----------
+    data
+        The tables, as :func:`tomllib.loads` returns them.
+    name
+        The model's label.
+
+    Returns
+    -------
+    Model
+    """
     _check_keys("", data, {k: False for k in _TOP})
     units = _units(data.get("units"))
     sim_t = _table(data, "simulation", required=True)
@@ -180,6 +203,18 @@ def dump_model(model: Model, *, dt: float | None = None, scheme: str | None = No
     s^alpha, stiffness in N/m, gaps in m, times in s); others as dimensionless files. ``dt`` and
     ``scheme`` (dimensionless step, scheme name) replace the model's run settings, e.g. with the ones a
     fit used, so that simulating the file reproduces that fit's curve.
+
+    Parameters
+    ----------
+    model
+        The model to write.
+    dt, scheme
+        Run settings written instead of the model's own (None: the model's).
+
+    Returns
+    -------
+    str
+        The file's text.
     """
     sim = model.simulation
     u = model.units

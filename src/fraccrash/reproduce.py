@@ -119,7 +119,13 @@ class Case:
 
 
 def cases() -> tuple[Case, ...]:
-    """The paper's five cases."""
+    """The paper's five cases.
+
+    Returns
+    -------
+    tuple of Case
+        In the paper's order (Figs. 3 to 5b).
+    """
     frac, clas = two_rod_model(False), two_rod_model(True)
     two = ("long.alpha", "long.tau_x", "long.tau_f", "long.eps", "short.alpha", "short.tau_x", "short.tau_f",
            "short.eps", "short.engage_time", "friction.mu")
@@ -140,7 +146,17 @@ def cases() -> tuple[Case, ...]:
 
 
 def case_by_id(case_id: str) -> Case:
-    """The paper's case called ``case_id`` (one of the ids of :func:`cases`)."""
+    """The paper's case called ``case_id`` (one of the ids of :func:`cases`).
+
+    Parameters
+    ----------
+    case_id
+        E.g. ``two-rod-fractional``.
+
+    Returns
+    -------
+    Case
+    """
     for c in cases():
         if c.id == case_id:
             return c
@@ -369,7 +385,27 @@ def _fit_block(r: FitResult, params: tuple[str, ...], sse_paper: float | None, d
 
 def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0, starts: int = 8,
               workers: int = 1, progress: ProgressCallback | None = None) -> Reproduction:
-    """Run the whole reproduction (see the module docstring)."""
+    """Run the whole reproduction (see the module docstring).
+
+    Parameters
+    ----------
+    scheme
+        Scheme of every evaluation and fit.
+    dt
+        Time step (dimensionless).
+    seed
+        Seed of every multi-start stage.
+    starts
+        Starts per fit.
+    workers
+        Processes for independent fits (the answer does not depend on it).
+    progress
+        Called with a :class:`~fraccrash.progress.Progress` after each fit.
+
+    Returns
+    -------
+    Reproduction
+    """
     scheme = get_scheme(scheme).name
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError("seed", f"must be a whole number >= 0, got {seed!r}")

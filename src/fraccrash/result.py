@@ -22,7 +22,7 @@ class Status(enum.StrEnum):
     T_END = "reached t_end"
     """The run reached its final time before the impact ended (script ``unfinished``)."""
     CAPTURE = "impact ended: capture"
-    """The block came to rest against the wall with |sum f| <= mu."""
+    """The block came to rest against the wall with ``|sum f| <= mu``."""
     SEPARATION = "impact ended: separation"
     """Every rod left the wall after the approach."""
     EVENT_OVERFLOW = "event buffer overflow"
@@ -155,14 +155,14 @@ class Invariants:
     """The physics a run must respect, checked on every result (issue 9).
 
     * ``negative_force``: -min f_i / max f_i over every rod and node (rods only push);
-    * ``force_while_separated``: max |f_i| / max f_i at nodes where rod i is not in contact (before its
+    * ``force_while_separated``: ``max |f_i| / max f_i`` at nodes where rod i is not in contact (before its
       contact, between a separation and the next re-contact);
     * ``friction_along_motion``: -sum of min(0, q_n (x_{n+1} - x_n)) / KE(0) (friction never pushes the
       block along its motion; it is constant on each step, see :func:`friction_work`);
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
-    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu);
+    * ``capture_outside_friction_cone``: ``(|F| - mu) / max(mu, 1)`` at a capture (a capture needs ``|F| <= mu``);
     * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (issue 11: the
       plastic set never decreases; 0 without sliders).
     """

@@ -50,6 +50,24 @@ def run_atlas(spec: AtlasSpec, out: str | Path, *, executor: ExecutorHandle | No
     Rows reach ``out/partial.csv`` as their batch completes (in any order); ``atlas.csv`` is written at
     the end in grid index order. An existing ``out`` made with other arguments is an :class:`InputError`.
     ``executor`` defaults to in-process (it is not closed here: the caller owns it).
+
+    Parameters
+    ----------
+    spec
+        The grid and the run settings (:func:`~fraccrash.atlas.make_spec`).
+    out
+        The atlas's directory (new, empty, or an earlier run of the same spec to resume).
+    executor
+        Where batches run (:func:`fraccrash.executor.make_executor`); None: in this process.
+    batch_size
+        Grid points per task; None: :func:`default_batch_size`.
+    progress
+        Called with a :class:`~fraccrash.progress.Progress` after every batch.
+
+    Returns
+    -------
+    AtlasRun
+        The table (the content of ``atlas.csv``) and what this run computed.
     """
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int)
                                    or batch_size < 1):

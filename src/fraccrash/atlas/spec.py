@@ -189,6 +189,24 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
 
     ``vary`` holds ``NAME=START:STOP:COUNT`` strings or :class:`Axis` objects; ``log`` names the axes
     with geometric spacing. ``scheme``, ``dt`` and ``t_end`` (dimensionless) default to the model's.
+
+    Parameters
+    ----------
+    model
+        The base model.
+    vary
+        One to three axes: ``NAME=START:STOP:COUNT`` strings or :class:`Axis` objects.
+    log
+        Names of the axes with geometric spacing.
+    scheme
+        Scheme name; None: the model's, else the default.
+    dt, t_end
+        Run settings (dimensionless); None: the model's.
+
+    Returns
+    -------
+    AtlasSpec
+        Everything that fixes the atlas's rows.
     """
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
@@ -241,6 +259,18 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
     Missing events are None; an inadmissible point (any :class:`InputError` from the model or the run)
     gives ``script = ""``, None figures and the error message. Other exceptions propagate: they are
     faults, not properties of the point, and must not be stored as results.
+
+    Parameters
+    ----------
+    spec
+        The atlas.
+    index
+        Grid index, 0 <= index < ``spec.size`` (C order).
+
+    Returns
+    -------
+    dict
+        The row, keyed by column name.
     """
     values = spec.point(index)
     row: dict[str, Any] = dict.fromkeys(spec.columns())

@@ -245,7 +245,17 @@ class AtlasTable:
 
 
 def read_atlas(path: str | Path) -> AtlasTable:
-    """Read an ``atlas.csv``."""
+    """Read an ``atlas.csv``.
+
+    Parameters
+    ----------
+    path
+        An ``atlas.csv``.
+
+    Returns
+    -------
+    AtlasTable
+    """
     with open(path, newline="", encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
     if not rows:

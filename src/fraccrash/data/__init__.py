@@ -145,6 +145,18 @@ def paper_data(name: str = "all", si: bool = False) -> Dataset:
 
     ``si=True`` reads the shipped SI files instead (and converts them back with :data:`PAPER_UNITS`):
     the result agrees with the dimensionless tables to the 10 digits the SI files carry.
+
+    Parameters
+    ----------
+    name
+        ``table1``, ``table2`` or ``all``.
+    si
+        Read the SI copies of the tables.
+
+    Returns
+    -------
+    Dataset
+        Displacement against time, dimensionless.
     """
     if name not in PAPER_TABLES:
         raise InputError("data", f"unknown paper table {name!r} (one of {', '.join(PAPER_TABLES)})")
@@ -168,6 +180,19 @@ def load_csv(path: str | Path, units: SIUnits | None = None, min_rows: int = 1) 
 
     ``units`` makes SI files dimensionless (required for them); ``min_rows`` is the least number of
     rows accepted (the fit passes its number of free parameters).
+
+    Parameters
+    ----------
+    path
+        The CSV file (columns ``t,x`` or ``time_s,displacement_m``).
+    units
+        The SI scales, for an SI file.
+    min_rows
+        The least number of rows accepted.
+
+    Returns
+    -------
+    Dataset
     """
     path = Path(path)
     source = str(path)

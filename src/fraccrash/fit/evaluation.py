@@ -26,14 +26,49 @@ NRMSE_DEFINITION = "NRMSE = RMSE / (max(x_data) - min(x_data)), RMSE = sqrt(SSE 
 # -- model evaluation at data times -------------------------------------------------------------------
 def model_displacement(model: Model, t: np.ndarray, *, scheme: str | Scheme | None = FIT_SCHEME,
                        dt: float | None = None) -> tuple[np.ndarray, SimulationResult]:
-    """x(t) of ``model`` at the times ``t`` (see the module docstring for what happens after the impact)."""
+    """x(t) of ``model`` at the times ``t`` (see the module docstring for what happens after the impact).
+
+    Parameters
+    ----------
+    model, t, scheme, dt
+        As for :func:`model_series`.
+
+    Returns
+    -------
+    x : numpy.ndarray
+        The displacement at ``t``.
+    result : SimulationResult
+        The simulation behind it.
+    """
     return model_series(model, t, "displacement", scheme=scheme, dt=dt)
 
 
 def model_series(model: Model, t: np.ndarray, quantity: str = "displacement", *,
                  scheme: str | Scheme | None = FIT_SCHEME,
                  dt: float | None = None) -> tuple[np.ndarray, SimulationResult]:
-    """The block's displacement, velocity or acceleration (dimensionless) at the times ``t``."""
+    """The block's displacement, velocity or acceleration (dimensionless) at the times ``t``.
+
+    Parameters
+    ----------
+    model
+        The model.
+    t
+        Times (dimensionless), >= 0, possibly beyond the end of the impact (the continuation is the
+        module docstring's).
+    quantity
+        ``displacement``, ``velocity`` or ``acceleration``.
+    scheme
+        Name, class or configured scheme (default ``pt2``).
+    dt
+        Time step (dimensionless); None: the model's.
+
+    Returns
+    -------
+    values : numpy.ndarray
+        The quantity at ``t``.
+    result : SimulationResult
+        The simulation behind it.
+    """
     t = np.asarray(t, dtype=float)
     h = model.simulation.dt if dt is None else dt
     res = simulate(model, scheme=scheme, dt=h, t_end=_t_end(model, t, h))
@@ -103,7 +138,22 @@ class Evaluation:
 
 def evaluate(model: Model, data: Dataset, *, scheme: str | Scheme | None = FIT_SCHEME,
              dt: float | None = None) -> Evaluation:
-    """SSE and NRMSE of ``model`` on ``data`` (no fitting)."""
+    """SSE and NRMSE of ``model`` on ``data`` (no fitting).
+
+    Parameters
+    ----------
+    model
+        The model, with the values to evaluate.
+    data
+        The measured points.
+    scheme, dt
+        As for :func:`model_series`.
+
+    Returns
+    -------
+    Evaluation
+        SSE, NRMSE, RMSE, the model's values at the data times and the simulation.
+    """
     xm, res = model_series(model, data.t, data.quantity, scheme=scheme, dt=dt)
     sse = float(np.sum((xm - data.values) ** 2))
     rmse = math.sqrt(sse / len(data))

@@ -183,7 +183,22 @@ def _none(v: float) -> float | None:
 
 
 def information_criteria(sse: float, n: int, k: int) -> tuple[float, float, float]:
-    """(AIC, AICc, BIC) of a least-squares fit (see the module docstring)."""
+    """(AIC, AICc, BIC) of a least-squares fit (see the module docstring).
+
+    Parameters
+    ----------
+    sse
+        Sum of squared residuals.
+    n
+        Number of points.
+    k
+        Number of free parameters.
+
+    Returns
+    -------
+    tuple of float
+        AIC, AICc (NaN when n - k - 1 <= 0) and BIC.
+    """
     ll = n * math.log(max(sse, 1e-300) / n)
     aic = ll + 2 * k
     aicc = aic + 2 * k * (k + 1) / (n - k - 1) if n - k - 1 > 0 else math.nan

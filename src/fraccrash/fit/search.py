@@ -50,6 +50,38 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     per free parameter. ``explore_dt`` runs the exploration stage with a coarser step (cheaper; the
     continuation and the polish always use ``dt``). The fit never ends above the SSE of the model's own
     values.
+
+    Parameters
+    ----------
+    model
+        The starting model; its other parameters stay fixed.
+    data
+        The measured points (:class:`~fraccrash.data.Dataset`): displacement, velocity or acceleration.
+    free
+        Dotted names of the fitted parameters, e.g. ``("short.tau_x", "friction.mu")``.
+    scheme
+        Name, class or configured scheme of every evaluation (default ``pt2``).
+    dt
+        Time step (dimensionless); None: the model's.
+    bounds
+        ``{name: (lo, hi)}`` replacing the default bounds of free parameters.
+    seed
+        Seed of the drawn starts (the same seed gives the same fit).
+    starts
+        Number of starts, the model's own values included (>= 1).
+    profile
+        Also compute a profile likelihood per free parameter.
+    extra_starts
+        Further starting points, as dotted values.
+    explore_dt
+        A coarser step for the exploration stage only.
+    progress
+        Called with a :class:`~fraccrash.progress.Progress` after each stage's unit of work.
+
+    Returns
+    -------
+    FitResult
+        The fitted values, their uncertainty, the goodness of fit and the warnings.
     """
     method = get_scheme(scheme)  # a name, a class or a configured scheme object
     scheme = method.name

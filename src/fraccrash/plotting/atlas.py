@@ -88,7 +88,22 @@ def _mark(ax, x: float, y: float) -> Line2D:
 
 
 def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
-    """The atlas figure for one, two or three varied parameters (see the module docstring)."""
+    """The atlas figure for one, two or three varied parameters (see the module docstring).
+
+    Parameters
+    ----------
+    spec
+        The atlas's spec.
+    table
+        Its rows (:attr:`AtlasRun.table <fraccrash.atlas.AtlasRun.table>` or :func:`~fraccrash.atlas.read_atlas`).
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     if len(table.rows) != spec.size:
         raise ValueError(f"the table has {len(table.rows)} rows, the grid {spec.size} points")
     codes = _codes(table).reshape(spec.shape)

@@ -42,7 +42,18 @@ def _finish(ax, xlabel="t", ylabel="x") -> None:
 
 
 def fig3(rep: Reproduction):
-    """Fig. 3: one rod on all data."""
+    """Fig. 3: one rod on all data.
+
+    Parameters
+    ----------
+    rep
+        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig, ax = _subplots(figsize=(6.5, 4.5))
     c = rep.case("one-rod-fractional")
     ax.plot(*_curve(one_rod_model(), T_END, rep.scheme, rep.dt), color="tab:blue",
@@ -58,7 +69,18 @@ def fig3(rep: Reproduction):
 
 
 def fig4(rep: Reproduction):
-    """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly."""
+    """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly.
+
+    Parameters
+    ----------
+    rep
+        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig, (ax, axd) = _subplots(2, 1, figsize=(6.5, 6.5), sharex=True,
                                   gridspec_kw={"height_ratios": [3, 2]})
     data = paper_data("table1")
@@ -87,7 +109,18 @@ def fig4(rep: Reproduction):
 
 
 def fig5(rep: Reproduction):
-    """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases."""
+    """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases.
+
+    Parameters
+    ----------
+    rep
+        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig, axes = _subplots(1, 2, figsize=(11, 4.5), sharey=True)
     for ax, classical, key, tag in ((axes[0], False, "phase1-fractional/stage2", "(a) fractional Zener"),
                                     (axes[1], True, "phase1-classical/stage2", "(b) standard Zener")):
@@ -106,7 +139,18 @@ def fig5(rep: Reproduction):
 
 
 def fig6(rep: Reproduction):
-    """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
+    """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods.
+
+    Parameters
+    ----------
+    rep
+        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig, (ax, axf) = _subplots(1, 2, figsize=(11, 4.5))
     rep_fig = rep.paper_figures["reported"]
     runs = []
@@ -136,7 +180,18 @@ def fig6(rep: Reproduction):
 
 def fig_permanent_crush(rep: Reproduction):
     """Issue 11: the classical staged fits with sliders (mu free, <= 1, = 0) against the data, and the
-    force-crush of the frictionless one: loading, yield, unloading, permanent set."""
+    force-crush of the frictionless one: loading, yield, unloading, permanent set.
+
+    Parameters
+    ----------
+    rep
+        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig, (ax, axf) = _subplots(1, 2, figsize=(11, 4.5))
     tags = (("", "no sliders, mu free"), ("/sliders/mu<=1", "sliders, mu <= 1"), ("/sliders/mu=0", "sliders, mu = 0"))
     for tag, label in tags:

@@ -29,7 +29,22 @@ def _marks(ax, m: PulseMetrics, label: bool = False) -> None:
 
 
 def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
-    """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation."""
+    """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation.
+
+    Parameters
+    ----------
+    p
+        The processed pulse.
+    m
+        Its metrics.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig = Figure(figsize=(7.5, 8.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     tms = p.t * 1e3
@@ -61,7 +76,22 @@ def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
 
 
 def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
-    """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation)."""
+    """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation).
+
+    Parameters
+    ----------
+    p
+        The processed pulse.
+    m
+        Its metrics.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     fig = Figure(figsize=(6.5, 4.8), layout="constrained")
     ax = fig.subplots()
     s = p.after_contact()
@@ -92,7 +122,20 @@ _COLORS = ("tab:gray", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:
 
 def comparison_figure(comp, title: str = ""):
     """The fitted velocity of every candidate against the measured one, and the residuals (SI, ms from
-    first contact)."""
+    first contact).
+
+    Parameters
+    ----------
+    comp
+        A rod-law comparison (:mod:`fraccrash.pulse.comparison`).
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     from ..fit import model_series
 
     u = comp.units
@@ -124,7 +167,24 @@ def comparison_figure(comp, title: str = ""):
 
 def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass: float, title: str = ""):
     """Measured contact force -m a against crush (first contact to separation) with the best fit's and the
-    best one-rod fit's."""
+    best one-rod fit's.
+
+    Parameters
+    ----------
+    comp
+        A rod-law comparison (:mod:`fraccrash.pulse.comparison`).
+    p, m
+        The processed pulse and its metrics.
+    mass
+        Vehicle mass (kg).
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     from ..pulse.comparison import model_force_crush
 
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")

@@ -45,7 +45,22 @@ def mark_events(ax, result: SimulationResult, legend: bool = False, ts: float = 
 
 
 def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None = None):
-    """x, v and the forces against t, with the phase boundaries marked and named in a legend."""
+    """x, v and the forces against t, with the phase boundaries marked and named in a legend.
+
+    Parameters
+    ----------
+    result
+        The simulation.
+    title
+        Figure title.
+    si
+        Draw in SI units; None: when the result has them.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
+    """
     si = result.units is not None if si is None else si
     u = result.units
     ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
@@ -79,6 +94,20 @@ def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bo
 
     Runs differ by line style (and colour in x, v and the differences); forces are coloured by rod from a
     palette of their own. The first run's events are marked, with their legend.
+
+    Parameters
+    ----------
+    results
+        Label -> simulation; the first is the reference of the differences.
+    title
+        Figure title.
+    si
+        Draw in SI units; None: when every result has them.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
     """
     labels = list(results)
     ref = results[labels[0]]

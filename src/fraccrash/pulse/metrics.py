@@ -309,6 +309,17 @@ def metrics_of(p: ProcessedPulse, mass: float | None = None) -> PulseMetrics:
     """Metrics of a processed pulse; ``mass`` (kg) overrides the file's, if it gave one.
 
     The ASI windows may start in the pre-impact part of the record, where the velocity is known too.
+
+    Parameters
+    ----------
+    p
+        A processed pulse.
+    mass
+        Vehicle mass (kg).
+
+    Returns
+    -------
+    PulseMetrics
     """
     mass = p.mass if mass is None else mass
     s = p.after_contact()
@@ -335,6 +346,19 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
     difference of eq. (23)_1. With ``cfc`` the pulse is first put on the run's uniform nominal step
     (:meth:`~fraccrash.result.SimulationResult.resample`) and the velocity and crush are integrated from
     the filtered acceleration.
+
+    Parameters
+    ----------
+    result
+        A simulation of a model with SI units.
+    mass
+        Vehicle mass (kg) instead of the model's.
+    cfc
+        Filter the simulated acceleration at this class.
+
+    Returns
+    -------
+    PulseMetrics
     """
     units = getattr(result, "units", None)
     if units is None:

@@ -214,7 +214,24 @@ def resolve_cfc(pulse: Pulse, cfc: int | str | None) -> tuple[int | None, bool]:
 def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = None,
             t0: float | None = None) -> ProcessedPulse:
     """Apply the module's rules to a read pulse; ``cfc=None`` leaves the data unfiltered, ``AUTO`` (the
-    default) takes :data:`DEFAULT_CFC` or a filtered channel's own class."""
+    default) takes :data:`DEFAULT_CFC` or a filtered channel's own class.
+
+    Parameters
+    ----------
+    pulse
+        A read pulse (:func:`~fraccrash.pulse.read_pulse`).
+    cfc
+        The CFC class, ``AUTO`` or None (unfiltered).
+    v0
+        Impact speed (m/s), when the file gives none or to override it.
+    t0
+        Time of first contact (s, in the file's time), instead of the detected one.
+
+    Returns
+    -------
+    ProcessedPulse
+        The pulse from first contact, filtered, with velocity and crush, and the rules applied.
+    """
     cfc, apply = resolve_cfc(pulse, cfc)
     t = np.asarray(pulse.t, dtype=float)
     x = np.asarray(pulse.values, dtype=float)

@@ -53,7 +53,19 @@ def result_pulse(result) -> tuple[np.ndarray, np.ndarray]:
 
 def pulse_from_result(result, name: str = "simulation") -> Pulse:
     """A simulated impact's SI pulse as a :class:`~fraccrash.pulse.readers.Pulse` (v0 and mass from the
-    model's units), ready for :func:`~fraccrash.pulse.processing.process` and the figures."""
+    model's units), ready for :func:`~fraccrash.pulse.processing.process` and the figures.
+
+    Parameters
+    ----------
+    result
+        A simulation of a model with SI units.
+    name
+        The pulse's source label.
+
+    Returns
+    -------
+    Pulse
+    """
     t, a = result_pulse(result)
     u = result.units
     return Pulse(t=t, values=a, quantity="acceleration", dt=float(result.dt) * u.time, unit="m/s^2",
@@ -125,7 +137,20 @@ def pulse_csv_bytes(t: np.ndarray, a: np.ndarray, *, v0: float | None = None, ma
 
 
 def write_files(folder: str | Path, files: Mapping[str, bytes]) -> Path:
-    """Write ``relative path -> bytes`` under ``folder`` (created, with subfolders); returns the folder."""
+    """Write ``relative path -> bytes`` under ``folder`` (created, with subfolders); returns the folder.
+
+    Parameters
+    ----------
+    folder
+        Where to write.
+    files
+        Relative path -> content.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+    """
     folder = Path(folder)
     for rel, data in files.items():
         p = folder / rel

@@ -95,7 +95,18 @@ DEFAULT_SCHEME = "pt2"
 
 
 def register_scheme(cls: type[Scheme]) -> type[Scheme]:
-    """Class decorator: make a scheme selectable by its ``name``."""
+    """Class decorator: make a scheme selectable by its ``name``.
+
+    Parameters
+    ----------
+    cls
+        A :class:`Scheme` subclass with a ``name``.
+
+    Returns
+    -------
+    type
+        ``cls`` itself (so that it can be used as a decorator).
+    """
     if not cls.name:
         raise TypeError(f"{cls.__name__} has no name")
     SCHEMES[cls.name] = cls
@@ -131,7 +142,20 @@ def get_scheme(scheme: str | Scheme | type[Scheme] | None) -> Scheme:
 
 def check_slider_support(scheme: Scheme, yielding: Sequence[str]) -> None:
     """Refuse a scheme without plastic sliders (contract item 8) for a model whose rods ``yielding``
-    (names) have one, before any run starts."""
+    (names) have one, before any run starts.
+
+    Parameters
+    ----------
+    scheme
+        The scheme that would run.
+    yielding
+        Names of the rods with a slider (empty: nothing to check).
+
+    Returns
+    -------
+    None
+        Raises :class:`~fraccrash.errors.InputError` naming the first rod's ``yield_force`` instead.
+    """
     if yielding and not scheme.supports_slider:
         raise InputError(f"{yielding[0]}.yield_force", f"scheme {scheme.name!r} has no plastic slider; use scheme "
                          "'pt2' (the default) for rods that yield, or remove yield_force")

@@ -93,6 +93,22 @@ def read_pulse(path: str | Path, *, channel: str | None = None, unit: str | None
     ``channel`` selects an ISO-MME channel by code; ``unit`` gives the unit of an X-Y file or of a CSV
     ``value_column``; ``time_column``/``time_unit`` and ``value_column`` name CSV columns outside the
     CSV vocabulary. Each is an error for the formats it does not apply to (they state their own).
+
+    Parameters
+    ----------
+    path
+        The file, folder or archive.
+    channel
+        ISO-MME channel code (``?`` matches any character).
+    unit
+        Unit of an X-Y file, or of a CSV ``value_column``.
+    time_column, time_unit, value_column
+        CSV columns outside the vocabulary and the time column's unit.
+
+    Returns
+    -------
+    Pulse
+        The channel as recorded, with what the file says about it.
     """
     path = Path(path)
     source = str(path)
