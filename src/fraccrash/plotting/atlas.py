@@ -18,6 +18,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ..atlas import SCRIPT_ORDER, AtlasSpec, AtlasTable, Axis
+from ._doc import TITLE, figure_doc
 
 SCRIPT_COLORS = {"capture-approach": "#1f77b4", "capture-rebound-all": "#2ca02c",
                  "capture-rebound-partial": "#ff7f0e", "separation": "#d62728", "unfinished": "#d9d9d9",
@@ -87,23 +88,10 @@ def _mark(ax, x: float, y: float) -> Line2D:
     return ax.plot([x], [y], marker="*", ms=16, mfc="white", mec="black", mew=1.2, ls="none", zorder=5)[0]
 
 
+@figure_doc(("spec", "The atlas's spec."),
+            ("table", "Its rows (``AtlasRun.table`` or :func:`~fraccrash.atlas.read_atlas`)."), TITLE)
 def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
-    """The atlas figure for one, two or three varied parameters (see the module docstring).
-
-    Parameters
-    ----------
-    spec
-        The atlas's spec.
-    table
-        Its rows (:attr:`AtlasRun.table <fraccrash.atlas.AtlasRun.table>` or :func:`~fraccrash.atlas.read_atlas`).
-    title
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """The atlas figure for one, two or three varied parameters (see the module docstring)."""
     if len(table.rows) != spec.size:
         raise ValueError(f"the table has {len(table.rows)} rows, the grid {spec.size} points")
     codes = _codes(table).reshape(spec.shape)

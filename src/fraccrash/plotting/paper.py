@@ -13,6 +13,7 @@ from ..fit import model_displacement
 from ..reproduce import T1, T_END, one_rod_model, two_rod_model
 from ..simulate import simulate
 from .simulation import FORCE_COLORS, V_COLOR, mark_events
+from ._doc import REPRODUCTION, figure_doc
 
 if TYPE_CHECKING:
     from ..model import Model
@@ -41,19 +42,9 @@ def _finish(ax, xlabel="t", ylabel="x") -> None:
     ax.legend(fontsize=8, loc="best")
 
 
+@figure_doc(REPRODUCTION)
 def fig3(rep: Reproduction):
-    """Fig. 3: one rod on all data.
-
-    Parameters
-    ----------
-    rep
-        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Fig. 3: one rod on all data."""
     fig, ax = _subplots(figsize=(6.5, 4.5))
     c = rep.case("one-rod-fractional")
     ax.plot(*_curve(one_rod_model(), T_END, rep.scheme, rep.dt), color="tab:blue",
@@ -68,19 +59,9 @@ def fig3(rep: Reproduction):
     return fig
 
 
+@figure_doc(REPRODUCTION)
 def fig4(rep: Reproduction):
-    """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly.
-
-    Parameters
-    ----------
-    rep
-        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Fig. 4: the first phase, longer rod alone; below it t - x, where the curves differ visibly."""
     fig, (ax, axd) = _subplots(2, 1, figsize=(6.5, 6.5), sharex=True,
                                   gridspec_kw={"height_ratios": [3, 2]})
     data = paper_data("table1")
@@ -108,19 +89,9 @@ def fig4(rep: Reproduction):
     return fig
 
 
+@figure_doc(REPRODUCTION)
 def fig5(rep: Reproduction):
-    """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases.
-
-    Parameters
-    ----------
-    rep
-        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Fig. 5: (a) two fractional rods, (b) two standard Zener rods, all three phases."""
     fig, axes = _subplots(1, 2, figsize=(11, 4.5), sharey=True)
     for ax, classical, key, tag in ((axes[0], False, "phase1-fractional/stage2", "(a) fractional Zener"),
                                     (axes[1], True, "phase1-classical/stage2", "(b) standard Zener")):
@@ -138,19 +109,9 @@ def fig5(rep: Reproduction):
     return fig
 
 
+@figure_doc(REPRODUCTION)
 def fig6(rep: Reproduction):
-    """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods.
-
-    Parameters
-    ----------
-    rep
-        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Fig. 6: (a) velocity, (b) contact forces f (dashed) and p (continuous), two fractional rods."""
     fig, (ax, axf) = _subplots(1, 2, figsize=(11, 4.5))
     rep_fig = rep.paper_figures["reported"]
     runs = []
@@ -178,20 +139,10 @@ def fig6(rep: Reproduction):
     return fig
 
 
+@figure_doc(REPRODUCTION)
 def fig_permanent_crush(rep: Reproduction):
     """Issue 11: the classical staged fits with sliders (mu free, <= 1, = 0) against the data, and the
-    force-crush of the frictionless one: loading, yield, unloading, permanent set.
-
-    Parameters
-    ----------
-    rep
-        A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    force-crush of the frictionless one: loading, yield, unloading, permanent set."""
     fig, (ax, axf) = _subplots(1, 2, figsize=(11, 4.5))
     tags = (("", "no sliders, mu free"), ("/sliders/mu<=1", "sliders, mu <= 1"), ("/sliders/mu=0", "sliders, mu = 0"))
     for tag, label in tags:

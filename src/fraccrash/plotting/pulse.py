@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from ..pulse.metrics import PulseMetrics
 from ..pulse.processing import ProcessedPulse
 from ..pulse.readers import G0
+from ._doc import PULSE, TITLE, figure_doc
 
 
 def _fmt(x, spec: str, scale: float = 1.0) -> str:
@@ -28,23 +29,9 @@ def _marks(ax, m: PulseMetrics, label: bool = False) -> None:
                    label="separation" if label else None)
 
 
+@figure_doc(*PULSE, TITLE)
 def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
-    """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation.
-
-    Parameters
-    ----------
-    p
-        The processed pulse.
-    m
-        Its metrics.
-    title
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation."""
     fig = Figure(figsize=(7.5, 8.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     tms = p.t * 1e3
@@ -75,23 +62,9 @@ def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     return fig
 
 
+@figure_doc(*PULSE, TITLE)
 def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
-    """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation).
-
-    Parameters
-    ----------
-    p
-        The processed pulse.
-    m
-        Its metrics.
-    title
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation)."""
     fig = Figure(figsize=(6.5, 4.8), layout="constrained")
     ax = fig.subplots()
     s = p.after_contact()
@@ -120,22 +93,10 @@ def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
 _COLORS = ("tab:gray", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:blue")
 
 
+@figure_doc(("comp", "A rod-law comparison (:mod:`fraccrash.pulse.comparison`)."), TITLE)
 def comparison_figure(comp, title: str = ""):
     """The fitted velocity of every candidate against the measured one, and the residuals (SI, ms from
-    first contact).
-
-    Parameters
-    ----------
-    comp
-        A rod-law comparison (:mod:`fraccrash.pulse.comparison`).
-    title
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    first contact)."""
     from ..fit import model_series
 
     u = comp.units
@@ -165,26 +126,11 @@ def comparison_figure(comp, title: str = ""):
     return fig
 
 
+@figure_doc(("comp", "A rod-law comparison (:mod:`fraccrash.pulse.comparison`)."),
+            ("p, m", "The processed pulse and its metrics."), ("mass", "Vehicle mass (kg)."), TITLE)
 def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass: float, title: str = ""):
     """Measured contact force -m a against crush (first contact to separation) with the best fit's and the
-    best one-rod fit's.
-
-    Parameters
-    ----------
-    comp
-        A rod-law comparison (:mod:`fraccrash.pulse.comparison`).
-    p, m
-        The processed pulse and its metrics.
-    mass
-        Vehicle mass (kg).
-    title
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    best one-rod fit's."""
     from ..pulse.comparison import model_force_crush
 
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")

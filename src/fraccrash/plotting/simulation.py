@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from ..events import EventKind
 from ..result import SimulationResult
+from ._doc import TITLE, figure_doc
 
 _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: ("black", ":"),
                 EventKind.SEPARATION: ("tab:red", "--"), EventKind.RECONTACT: ("tab:purple", "--"),
@@ -44,23 +45,10 @@ def mark_events(ax, result: SimulationResult, legend: bool = False, ts: float = 
         ax.add_artist(leg)
 
 
+@figure_doc(("result", "The simulation."), TITLE,
+            ("si", "Draw in SI units; None: when the result has them."))
 def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None = None):
-    """x, v and the forces against t, with the phase boundaries marked and named in a legend.
-
-    Parameters
-    ----------
-    result
-        The simulation.
-    title
-        Figure title.
-    si
-        Draw in SI units; None: when the result has them.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    """x, v and the forces against t, with the phase boundaries marked and named in a legend."""
     si = result.units is not None if si is None else si
     u = result.units
     ts, xs, vs, fs = (u.time, u.length, u.velocity, u.force) if si else (1, 1, 1, 1)
@@ -89,26 +77,13 @@ def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None
     return fig
 
 
+@figure_doc(("results", "Label -> simulation; the first is the reference of the differences."), TITLE,
+            ("si", "Draw in SI units; None: when every result has them."))
 def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bool | None = None):
     """x, v and rod forces of several runs overlaid (label -> result), with x differences to the first.
 
     Runs differ by line style (and colour in x, v and the differences); forces are coloured by rod from a
-    palette of their own. The first run's events are marked, with their legend.
-
-    Parameters
-    ----------
-    results
-        Label -> simulation; the first is the reference of the differences.
-    title
-        Figure title.
-    si
-        Draw in SI units; None: when every result has them.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure of its own (no pyplot); save it with ``fig.savefig(path)``.
-    """
+    palette of their own. The first run's events are marked, with their legend."""
     labels = list(results)
     ref = results[labels[0]]
     si = ref.units is not None if si is None else si
