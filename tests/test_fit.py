@@ -21,7 +21,7 @@ from fraccrash.data import Dataset, paper_data, paper_file
 from fraccrash.errors import InputError
 from fraccrash.fit import evaluate, fit, model_displacement
 from fraccrash.fit.search import _blend_engagement
-from fraccrash.reproduce import one_rod_model, two_rod_model
+from fraccrash.paper import one_rod_model, two_rod_model
 from references.hybrid_ode import one_rod_expm, reference_solution
 
 SIGMA = 2e-4

@@ -13,7 +13,7 @@ from scipy.optimize import curve_fit
 
 from fraccrash.data import Dataset
 from fraccrash.fit import fit, model_displacement
-from fraccrash.reproduce import one_rod_model
+from fraccrash.paper import one_rod_model
 
 T = np.linspace(0.008, 0.09, 12)
 SIGMA = 2e-4

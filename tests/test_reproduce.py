@@ -12,7 +12,8 @@ import pytest
 
 from fraccrash.cli import main
 from fraccrash.progress import Progress
-from fraccrash.reproduce import _figures, report_markdown, reproduce, two_rod_model
+from fraccrash.paper import report_markdown, reproduce, two_rod_model
+from fraccrash.paper.report import _figures
 from paper_data import PAPER_F_T, PAPER_SEPARATION, PAPER_T2, PAPER_V_T
 
 pytestmark = pytest.mark.slow  # one reproduction (~15 s) and a two-worker one (~40 s)

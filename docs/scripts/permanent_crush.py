@@ -126,7 +126,7 @@ def paper_global() -> None:
     stay within 30 s.)"""
     from fraccrash.data import paper_data
     from fraccrash.fit import fit
-    from fraccrash.reproduce import EXPLORE_DT, two_rod_model
+    from fraccrash.paper import EXPLORE_DT, two_rod_model
 
     base = two_rod_model(True)
     free0 = ["long.tau_x", "long.tau_f", "long.eps", "short.tau_x", "short.tau_f", "short.eps", "short.engage_time"]

@@ -1,7 +1,7 @@
 """Progress of long library calls (atlas points, fit starts, the reproduction's fits), one record for all.
 
 The library prints nothing: :func:`~fraccrash.atlas.run_atlas`, :func:`~fraccrash.fit.fit` and
-:func:`~fraccrash.reproduce.reproduce` pass a :class:`Progress` to the ``progress`` callback they are
+:func:`~fraccrash.paper.reproduce` pass a :class:`Progress` to the ``progress`` callback they are
 given, after each unit of work; the command line draws it.
 """
 

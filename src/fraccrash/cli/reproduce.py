@@ -15,7 +15,7 @@ import os
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
-    from ..reproduce import Reproduction
+    from ..paper import Reproduction
 
 OUTPUTS = ("summary.json", "report.md", "fig3.png", "fig4.png", "fig5.png", "fig6.png", "permanent-crush.png")
 """The files this command owns in --out."""
@@ -35,8 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def reproduce(**kwargs) -> Reproduction:
-    """:func:`fraccrash.reproduce.reproduce`, imported when called."""
-    from ..reproduce import reproduce as _reproduce
+    """:func:`fraccrash.paper.reproduce`, imported when called."""
+    from ..paper import reproduce as _reproduce
 
     return _reproduce(**kwargs)
 
@@ -44,7 +44,7 @@ def reproduce(**kwargs) -> Reproduction:
 def run(args: argparse.Namespace) -> int:
     """Compute the reproduction and its figures, then write every file at once."""
     from ..plotting.paper import FIGURES
-    from ..reproduce import DT, report_markdown, two_rod_model
+    from ..paper import DT, report_markdown, two_rod_model
     from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
                           positive_int, warm_up, write_outputs, wrote)
     from ._progress import ProgressBar

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 TITLE = ("title", "Figure title.")
-REPRODUCTION = ("rep", "A :class:`~fraccrash.reproduce.Reproduction` (:func:`fraccrash.reproduce.reproduce`).")
+REPRODUCTION = ("rep", "A :class:`~fraccrash.paper.Reproduction` (:func:`fraccrash.paper.reproduce`).")
 PULSE = (("p", "The processed pulse."), ("m", "Its metrics."))
 
 _RETURNS = """

@@ -10,14 +10,14 @@ from matplotlib.figure import Figure
 
 from ..data import paper_data
 from ..fit import model_displacement
-from ..reproduce import T1, T_END, one_rod_model, two_rod_model
+from ..paper import T1, T_END, one_rod_model, two_rod_model
 from ..simulate import simulate
 from .simulation import FORCE_COLORS, V_COLOR, mark_events
 from ._doc import REPRODUCTION, figure_doc
 
 if TYPE_CHECKING:
     from ..model import Model
-    from ..reproduce import Reproduction
+    from ..paper import Reproduction
 
 
 def _subplots(*args, figsize=None, **kwargs):

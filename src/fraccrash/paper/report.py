@@ -40,14 +40,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .data import Dataset, paper_data
-from .errors import InputError
-from .events import EventKind, Script
-from .executor import make_executor
-from .fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
-from .model import Friction, Model, Rod, Simulation
-from .progress import Progress, ProgressCallback
-from .schemes import get_scheme
+from ..data import Dataset, paper_data
+from ..errors import InputError
+from ..events import EventKind, Script
+from ..executor import make_executor
+from ..fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
+from ..model import Friction, Model, Rod, Simulation
+from ..progress import Progress, ProgressCallback
+from ..schemes import get_scheme
 
 T_END = 0.151
 """Duration of the test, T = 150 ms (dimensionless 0.151)."""
