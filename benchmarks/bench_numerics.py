@@ -1,6 +1,6 @@
 """Numerics benchmark: fraccrash's schemes (paper, gl, pt2) and pycaputo 0.10, side by side.
 
-Run:  python benchmarks/bench_numerics.py [--quick]     (pycaputo from the ``bench`` dependency group: pip install --group bench)
+Run:  python benchmarks/bench_numerics.py [--quick]     (pycaputo: pip install --group bench)
 
 1. One rod, the paper's phase-1 parameters (alpha = 0.328, tau_x = 36.696, tau_f = 0.103, eps = 1):
    time to reach |x(0.046) - x_ref| <= 1e-6 and 1e-9, x_ref from the mpmath Laplace inversion
