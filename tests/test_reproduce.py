@@ -11,8 +11,12 @@ import json
 import pytest
 
 from fraccrash.cli import main
-from fraccrash.reproduce import _figures, report_markdown, reproduce, two_rod_model
+from fraccrash.progress import Progress
+from fraccrash.paper import report_markdown, reproduce, two_rod_model
+from fraccrash.paper.report import _figures
 from paper_data import PAPER_F_T, PAPER_SEPARATION, PAPER_T2, PAPER_V_T
+
+pytestmark = pytest.mark.slow  # one reproduction (~15 s) and a two-worker one (~40 s)
 
 IDS = ["one-rod-fractional", "phase1-fractional", "phase1-classical", "two-rod-fractional", "two-rod-classical"]
 
@@ -45,7 +49,7 @@ def test_every_refit_is_at_least_as_good_as_the_paper(rep):
 
 def test_staged_fits_take_the_longer_rod_from_phase_1(rep):
     for case, stage1 in (("two-rod-fractional", "phase1-fractional"), ("two-rod-classical", "phase1-classical")):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         for name, v in rep.fits[stage1].params.items():
             assert c["refit"]["params"][name] == v
         assert c["refit"]["params"]["short.engage_time"] == 0.046 and c["refit"]["params"]["long.eps"] == 1.0
@@ -101,7 +105,7 @@ def test_the_papers_figures_with_its_algorithm():
 
 def test_about_one_percent_is_rmse_over_the_mean(rep):
     for case in ("two-rod-fractional", "two-rod-classical"):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         assert 0.005 < c["paper"]["nrmse_mean"] < 0.02
         assert c["paper"]["nrmse"] > 0.04   # by the data's range it is several times larger
 
@@ -127,7 +131,7 @@ def test_cli_writes_everything_and_shows_progress(rep, tmp_path, monkeypatch, ca
 
     def fake(**kw):
         assert kw["scheme"] == "pt2"
-        kw["progress"](1, 1, "done")
+        kw["progress"](Progress(1, 1, note="done"))
         return rep
     monkeypatch.setattr(cli, "reproduce", fake)
     out = tmp_path / "out"

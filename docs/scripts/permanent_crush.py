@@ -194,8 +194,8 @@ def paper_global() -> list[dict]:
     protocol is not staged? A fractional fit also starts from the standard Zener fit with the same sliders and
     friction (which it nests, alpha = 1). (Not part of `fraccrash reproduce`, which must stay within 30 s.)"""
     from fraccrash.data import paper_data
-    from fraccrash.identify import fit
-    from fraccrash.reproduce import EXPLORE_DT, two_rod_model
+    from fraccrash.fit import fit
+    from fraccrash.paper import EXPLORE_DT, two_rod_model
 
     free0 = ["long.tau_x", "long.tau_f", "long.eps", "short.tau_x", "short.tau_f", "short.eps", "short.engage_time"]
     data = paper_data("all")

@@ -16,7 +16,7 @@ import pytest
 import fraccrash as fc
 from fraccrash.cli import main
 from fraccrash.data import example_path, nhtsa_7504
-from fraccrash.identify import model_series
+from fraccrash.fit import model_series
 from fraccrash.pulse import metrics_of, process
 from fraccrash.pulse.comparison import CANDIDATES, comparison_data
 from fraccrash.pulse.fitdata import fit_units
@@ -31,6 +31,7 @@ def run(tmp_path_factory):
     return out, main(["compare-models", "--data", str(example_path()), "--out", str(out), "--starts", "3", *FLAGS])
 
 
+@pytest.mark.slow
 def test_compare_models_on_nhtsa_7504(run):
     out, code = run
     assert code == 0
@@ -57,7 +58,7 @@ def test_compare_models_on_nhtsa_7504(run):
     units = fit_units(pp, None, 1330.0)
     data = comparison_data(pp, m, units)
     t_s = data.t * units.time
-    v = data.x * units.v0
+    v = data.values * units.v0
     slope = np.polyfit(t_s, v, 1)   # constant deceleration: the crudest pulse model
     rmse_line = math.sqrt(np.mean((np.polyval(slope, t_s) - v) ** 2))
     for row in rows:

@@ -108,7 +108,7 @@ def test_paper_kernel_refuses_a_slider_even_when_called_directly():
     must refuse one there too rather than drop it."""
     from fraccrash.data import paper_data
     from fraccrash.errors import InputError
-    from fraccrash.identify import fit
+    from fraccrash.fit import fit
     from fraccrash.schemes.gl import run_gl_family
 
     model = Model(rods=ONE, simulation=Simulation(0.151, 1e-3))

@@ -237,7 +237,7 @@ def compute_metrics(t: np.ndarray, a: np.ndarray, v: np.ndarray, crush: np.ndarr
     if not math.isfinite(v0) or v0 <= 0:
         raise InputError("v0", f"must be > 0, got {v0:g}")
     if mass is not None and not (math.isfinite(mass) and mass > 0):
-        raise InputError("--mass", f"must be > 0, got {mass:g}")
+        raise InputError("mass", f"must be > 0, got {mass:g}")
     if v[-1] > v0 + 1e-6 * v0:
         raise InputError("pulse", f"the velocity ends above v0 ({v[-1]:.3g} > {v0:.3g} m/s): the channel must be "
                          "the vehicle's X acceleration, forward positive (an impact makes it negative)")
@@ -309,6 +309,17 @@ def metrics_of(p: ProcessedPulse, mass: float | None = None) -> PulseMetrics:
     """Metrics of a processed pulse; ``mass`` (kg) overrides the file's, if it gave one.
 
     The ASI windows may start in the pre-impact part of the record, where the velocity is known too.
+
+    Parameters
+    ----------
+    p
+        A processed pulse.
+    mass
+        Vehicle mass (kg).
+
+    Returns
+    -------
+    PulseMetrics
     """
     mass = p.mass if mass is None else mass
     s = p.after_contact()
@@ -335,6 +346,19 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
     difference of eq. (23)_1. With ``cfc`` the pulse is first put on the run's uniform nominal step
     (:meth:`~fraccrash.result.SimulationResult.resample`) and the velocity and crush are integrated from
     the filtered acceleration.
+
+    Parameters
+    ----------
+    result
+        A simulation of a model with SI units.
+    mass
+        Vehicle mass (kg) instead of the model's.
+    cfc
+        Filter the simulated acceleration at this class.
+
+    Returns
+    -------
+    PulseMetrics
     """
     units = getattr(result, "units", None)
     if units is None:

@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .sweep import SCRIPT_ORDER, AtlasSpec, AtlasTable, Axis
+from ..atlas import SCRIPT_ORDER, AtlasSpec, AtlasTable, Axis
+from ._doc import TITLE, figure_doc
 
 SCRIPT_COLORS = {"capture-approach": "#1f77b4", "capture-rebound-all": "#2ca02c",
                  "capture-rebound-partial": "#ff7f0e", "separation": "#d62728", "unfinished": "#d9d9d9",
@@ -87,6 +88,8 @@ def _mark(ax, x: float, y: float) -> Line2D:
     return ax.plot([x], [y], marker="*", ms=16, mfc="white", mec="black", mew=1.2, ls="none", zorder=5)[0]
 
 
+@figure_doc(("spec", "The atlas's spec."),
+            ("table", "Its rows (``AtlasRun.table`` or :func:`~fraccrash.atlas.read_atlas`)."), TITLE)
 def atlas_figure(spec: AtlasSpec, table: AtlasTable, title: str = ""):
     """The atlas figure for one, two or three varied parameters (see the module docstring)."""
     if len(table.rows) != spec.size:
