@@ -46,7 +46,7 @@ class Rod:
     engage_time: float | None = None
     """Time at which the rod touches the wall (the paper fixes T1 = 0.046); excludes gap."""
     yield_force: float | None = None
-    """Yield force f_y > 0 of a plastic slider in series with the Zener element (issue 11); None: no slider."""
+    """Yield force f_y > 0 of a plastic slider in series with the Zener element; None: no slider."""
     hardening: float | None = None
     """Hardening stiffness H >= 0 of the slider (the yield force grows as f_y + H p); needs yield_force."""
 
@@ -287,7 +287,7 @@ _ROD_NUMERIC = ("alpha", "tau_x", "tau_f", "eps", "gap", "engage_time", "yield_f
 
 
 def _check_slider(rod: Rod) -> None:
-    """The slider's rules (issue 11): f_y > 0 finite, 0 <= H finite, hardening only with a yield force."""
+    """The slider's rules: f_y > 0 finite, 0 <= H finite, hardening only with a yield force."""
     if rod.yield_force is not None:
         fy = check_finite(f"{rod.name}.yield_force", rod.yield_force)
         if not fy > 0:

@@ -4,7 +4,7 @@ Schema (dimensionless unless ``[units] system = "SI"``)::
 
     [simulation]            t_end (required), dt (required), scheme (optional)
     [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time;
-                            optional yield_force and hardening (a plastic slider, issue 11)
+                            optional yield_force and hardening (a plastic slider)
     [friction]              mu (required in the table), active = "after-approach" | "always" | "never"
     [units]                 system = "SI", mass [kg], v0 [m/s], g [m/s^2] (default 9.81)
 

@@ -106,7 +106,7 @@ class EnergyAccount:
     residual: np.ndarray
     """KE(0) - KE - sum W_i - W_q."""
     plastic: Mapping[str, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
-    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule; issue 11): the part of
+    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule): the part of
     W_i dissipated in its slider (W_i = int f_i dy_ve + int f_i dp_i, so the balance above still closes)."""
 
     @property
@@ -152,7 +152,7 @@ class Check:
 
 @dataclass(frozen=True)
 class Invariants:
-    """The physics a run must respect, checked on every result (issue 9).
+    """The physics a run must respect, checked on every result.
 
     * ``negative_force``: -min f_i / max f_i over every rod and node (rods only push);
     * ``force_while_separated``: ``max |f_i| / max f_i`` at nodes where rod i is not in contact (before its
@@ -163,7 +163,7 @@ class Invariants:
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
     * ``capture_outside_friction_cone``: ``(|F| - mu) / max(mu, 1)`` at a capture (a capture needs ``|F| <= mu``);
-    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (issue 11: the
+    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (the
       plastic set never decreases; 0 without sliders).
     """
 
@@ -270,7 +270,7 @@ class SimulationResult:
     energy_tolerance: float = 1e-9
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     plastic: Mapping[str, np.ndarray] | None = None
-    """Plastic set p of each rod by rod name (issue 11: y = y_ve + p, p never decreases); None: no slider."""
+    """Plastic set p of each rod by rod name (y = y_ve + p, p never decreases); None: no slider."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -323,7 +323,7 @@ class SimulationResult:
     @property
     def permanent_crush(self) -> tuple[str | None, float]:
         """(rod, p) for the front rod, the first one to touch the wall: its final plastic set is the
-        permanent crush a tape measure finds after the test (issue 11); p = 0 without a slider."""
+        permanent crush a tape measure finds after the test; p = 0 without a slider."""
         first = next((e.rod for e in self.events if e.kind is EventKind.CONTACT), None)
         if first is None or self.plastic is None:
             return first, 0.0

@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start points (default 0)")
     p.add_argument("--spacing-ms", type=float, default=1.0, help="spacing of the fitted points, ms (default 1)")
     p.add_argument("--sliders", action="store_true",
-                   help="also fit standard Zener rods with plastic sliders (issue 11) at mu free / <= 1 / = 0, and "
+                   help="also fit standard Zener rods with plastic sliders at mu free / <= 1 / = 0, and "
                         "the rods without sliders at mu <= 1 / = 0: ten more fits")
     p.set_defaults(func=run)
 

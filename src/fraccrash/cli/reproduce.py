@@ -4,7 +4,7 @@ Evaluates the paper's five fits (Figs. 3-6) with its reported parameters, refits
 the paper's SSE), fits all ten parameters at once, and compares Kelvin-Voigt, standard and fractional
 Zener rods, one rod and two. Writes ``summary.json``, ``report.md`` (each paper-reported value beside
 ours) and ``fig3.png`` ... ``fig6.png`` in the paper's layout with the experimental points, and
-``permanent-crush.png`` (the staged fits with plastic sliders and their force-crush, issue 11).
+``permanent-crush.png`` (the staged fits with plastic sliders and their force-crush).
 NRMSE = RMSE / (max(x_data) - min(x_data)).
 """
 

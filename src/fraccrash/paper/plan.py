@@ -45,7 +45,7 @@ class _Fit:
     set_values: tuple[tuple[str, float], ...] = ()
     """Values set on the starting model (after ``base``), e.g. a slider added to the stage-1 rod."""
     narrow: bool = False
-    """Half the starts (the stage-2 variants of issue 11, which keep the reproduction within its time)."""
+    """Half the starts (the stage-2 slider variants, which keep the reproduction within its time)."""
 
     @property
     def after(self) -> tuple[str, ...]:
@@ -106,7 +106,7 @@ _SLIDER_VARIANTS = (
     ("/sliders/mu<=1", _SHORT_C + tuple(k for k, _ in _SLIDERS), _MU1, _SLIDERS + (("friction.mu", 1.0),)),
     ("/sliders/mu=0", _SHORT_C[:2] + tuple(k for k, _ in _SLIDERS), (), _SLIDERS + (("friction.mu", 0.0),)),
 )
-"""(label suffix, free parameters, bounds, values set) of the classical stage-2 variants of issue 11."""
+"""(label suffix, free parameters, bounds, values set) of the classical stage-2 variants (friction rules, sliders)."""
 _FRAC_SLIDER_VARIANTS = (
     ("/mu=0", _SHORT_F[:3], (), (("friction.mu", 0.0),)),
     ("/sliders", _SHORT_F + tuple(k for k, _ in _SLIDERS), (), _SLIDERS),

@@ -16,12 +16,12 @@ longer rod comes from *our* phase-1 refit, then the shorter rod and mu are fitte
 The global fit frees all ten parameters (both rods' alpha, tau_x, tau_f, eps, the engagement time T1 and
 mu) on all 14 points, starting from the paper's staged values.
 
-The model comparison (issue item 4) fits Kelvin-Voigt (alpha = 1, tau_f = 0), standard Zener (alpha = 1)
+The model comparison fits Kelvin-Voigt (alpha = 1, tau_f = 0), standard Zener (alpha = 1)
 and fractional Zener rods, one rod and two rods, staged (the paper's protocol: eps = 1, T1 = 0.046) and
 global, and scores every model on the same 14 points: SSE, NRMSE, AIC, AICc, BIC, number of parameters.
 Two more rows refit the fractional two-rod model with a friction tyre-road contact can give, mu <= 1.
 
-Rods that yield (issue 11): the classical staged protocol's second stage is refitted with a perfectly plastic
+Rods that yield: the classical staged protocol's second stage is refitted with a perfectly plastic
 slider on each rod (``long.yield_force`` and ``short.yield_force`` free, H = 0) with mu free, mu <= 1 and
 mu = 0, beside the same stage without sliders at mu <= 1 and mu = 0, so that the table says whether plausible
 friction with permanent crush fits as well as the implausible mu did; the fractional staged protocol's second
@@ -352,7 +352,7 @@ def report_markdown(rep: Reproduction) -> str:
         L.append(f"| {row['model']} | {row['rods']} | {row['fit']} | {row['k']} | {_g(row['sse'])} | "
                  f"{100 * row['nrmse']:.2f}% | {_g(row['aic'], 5)} | {_g(row['aicc'], 5)} | {_g(row['bic'], 5)} | "
                  f"{_g(row['mu'], 3)} | {_g(row.get('permanent_crush'), 4)} |")
-    L += ["", "### Rods that yield (issue 11)", "", slider_conclusion(rep.comparison), "",
+    L += ["", "### Rods that yield (plastic sliders)", "", slider_conclusion(rep.comparison), "",
           slider_conclusion(rep.comparison, "fractional Zener")]
     L += ["", f"Computed in {rep.elapsed_s:.1f} s.", ""]
     return "\n".join(L)

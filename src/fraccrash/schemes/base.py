@@ -27,7 +27,7 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    are constructor arguments; a configured instance (or the class) is accepted wherever a name is
    (``simulate(model, scheme=PT2Scheme(memory="direct"))``).
 8. Set ``supports_slider = True`` only if the scheme integrates rods with a plastic slider
-   (``Rod.yield_force``, issue 11) and returns their plastic sets in ``RawTrajectory.plastic`` with
+   (``Rod.yield_force``) and returns their plastic sets in ``RawTrajectory.plastic`` with
    the ``yield`` / ``yield-end`` events; :func:`~fraccrash.simulate.simulate` refuses such a model for
    any other scheme before the run starts.
 """
@@ -73,7 +73,7 @@ class RawTrajectory:
     """Left limits of the rod forces at the nodes, shape (rods, n), where a force jumps at a node (a
     Kelvin-Voigt rod's contact); None: the forces are continuous at every node."""
     plastic: np.ndarray | None = None
-    """Plastic set p of each rod's slider, shape (rods, n) (issue 11); None: the model has no slider."""
+    """Plastic set p of each rod's slider, shape (rods, n); None: the model has no slider."""
 
 
 class Scheme(ABC):
