@@ -8,6 +8,9 @@ for 16 s):
 
 * ``cache=True``: compiled kernels are stored beside their module (``__pycache__``, writable in a venv's
   site-packages) or, where that is read-only, in numba's per-user cache, so only the first run compiles;
+* ``helper=True`` for a kernel called only from other kernels: numba then builds neither its Python
+  entry point nor its C one (``no_cpython_wrapper``, ``no_cfunc_wrapper``). Building those two wrappers
+  took about a fifth of the first run's compilation (2.2 s of 10.7 s CPU for the pt2 kernels);
 * one compilation per argument *type*: numba compiles a kernel called from another kernel once more for
   every distinct constant it is called with (``Literal[int](0)``, ``Literal[bool](False)``), which
   doubled the cost of the pt2 step functions and made six copies of the event recorder. The dispatchers
@@ -40,10 +43,15 @@ def _one_compilation_per_type(dispatcher):
     return dispatcher
 
 
-def njit(*args, **kwargs):
-    """``numba.njit`` with caching on and one compilation per argument type, or a no-op without numba."""
+def njit(*args, helper: bool = False, **kwargs):
+    """``numba.njit`` with caching on and one compilation per argument type, or a no-op without numba.
+
+    ``helper=True``: the function is only called from compiled code (it cannot be called from Python).
+    """
     if HAVE_NUMBA:
         kwargs.setdefault("cache", True)
+        if helper:
+            kwargs.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
         made = _numba_njit(*args, **kwargs)
         if args and callable(args[0]):
             return _one_compilation_per_type(made)
@@ -51,3 +59,75 @@ def njit(*args, **kwargs):
     if args and callable(args[0]):
         return args[0]
     return lambda f: f
+
+
+# -- compiling a kernel's helpers on two cores, the first time only -------------------------------------------
+
+_TYPE_CODES = {"f8": "float64", "i8": "int64", "b1": "boolean"}
+_ARRAY_CODES = {"F": "float64", "I": "int64", "B": "int8"}
+
+
+def signature(spec: str) -> tuple:
+    """numba argument types from a compact spec: ``f8 i8 b1`` scalars, ``F2`` a C-contiguous 2-d float64
+    array (``I`` int64, ``B`` int8)."""
+    out = []
+    for code in spec.split():
+        if code in _TYPE_CODES:
+            out.append(getattr(_types, _TYPE_CODES[code]))
+        else:
+            out.append(_types.Array(getattr(_types, _ARRAY_CODES[code[0]]), int(code[1:]), "C"))
+    return tuple(out)
+
+
+def is_cached(dispatcher) -> bool:
+    """Whether numba's cache holds a valid compiled version of ``dispatcher`` (False when unsure)."""
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # pragma: no cover - a numba without this layout: assume nothing is cached
+        return False
+
+
+def compile_helpers(module: str, plan: dict[str, str], names) -> None:
+    """Compile the helpers ``names`` of ``module`` for the signatures in ``plan`` (each is then cached)."""
+    import importlib
+
+    mod = importlib.import_module(module)
+    for name in names:
+        getattr(mod, name).compile(signature(plan[name]))
+
+
+def compile_on_two_cores(module: str, driver: str, plan: dict[str, str], child: list[str], own: list[str],
+                         timeout: float = 300.0) -> None:
+    """Cut the first compilation of ``module.driver`` (the cache empty) by about the time of ``child``.
+
+    numba compiles in the calling process on one core, and a kernel's helpers are independent of one
+    another: a child process compiles the helpers ``child`` (they land in numba's cache) while this one
+    compiles ``own``; the driver, compiled next, then loads the child's helpers from the cache instead
+    of compiling them. Does nothing when numba is missing or disabled, on one core, or when the driver is
+    compiled or cached already. Nothing global changes: the child gets this process's environment, and if
+    it fails this process simply compiles what is missing itself.
+    """
+    import importlib
+    import os
+    import subprocess
+    import sys
+
+    if not HAVE_NUMBA or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        return
+    target = getattr(importlib.import_module(module), driver)
+    if not isinstance(target, _Dispatcher) or target.signatures or is_cached(target) or (os.cpu_count() or 1) < 2:
+        return
+    code = f"from fraccrash._jit import compile_helpers; compile_helpers({module!r}, {plan!r}, {child!r})"
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except OSError:  # pragma: no cover - no process can be started here: compile everything in this one
+        return
+    try:
+        compile_helpers(module, plan, own)
+    finally:
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:  # pragma: no cover
+            proc.kill()
+            proc.wait()

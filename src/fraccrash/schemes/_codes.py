@@ -47,7 +47,7 @@ STATUS = {ST_T_END: "reached t_end", ST_CAPTURE: "impact ended: capture",
 """Kernel stop codes -> the result's status sentence."""
 
 
-@njit
+@njit(helper=True)
 def record_event(ev_t, ev_kind, ev_rod, count, t, kind, rod):
     """Append an event to the kernel's buffers (counting past their end, so overflow is detectable)."""
     if count < ev_t.size:
@@ -57,7 +57,7 @@ def record_event(ev_t, ev_kind, ev_rod, count, t, kind, rod):
     return count + 1
 
 
-@njit
+@njit(helper=True)
 def phase_code(any_contact, approach_ended):
     """The phase of a step that did not end the impact: no rod on the wall, approach, or rebound."""
     if not any_contact:

@@ -2,6 +2,18 @@
 
 Runs as plain Python under ``NUMBA_DISABLE_JIT=1`` (same numbers, tested).
 
+The kernel's state is named: the Python wrapper allocates a few arrays (settings ``cfg``, rod parameters
+and state ``rp`` / ``ri``, memory modes ``soe``, memory variables ``mem``, the grid ``nodes``, rod
+outputs ``rout``, event candidates, the tentative step ``wk``) whose rows or columns are the module
+constants below (``RP_EPS``, ``ND_T``, ...). ``run_pt2`` keeps the per-step work (what every step does)
+in its own body, since every array passed to a compiled call costs two reference-count updates, and
+calls helpers for what happens at events: a rod's contact (``_engage``), re-contact (``_recontact``),
+the graded steps after them (``_grade_layer``, ``_kv_grade_start``), the event search (``_illinois``),
+an event at the step's start (``_event_at_node``), the located events (``_apply_hits``) and a stop of the
+block (``_stop``). Helpers only called from compiled code are built without Python entry points
+(``njit(helper=True)``), which cut the first run's compilation from 10.7 s to 8.6 s CPU; see
+``SIGNATURES`` at the end for how the first run compiles on two cores.
+
 Rod kinds: ``KIND_ZENER`` (tau_f > 0) carries m = eps y - f and solves
 (tau_f + c0) f = eps (tau_x + c0) y + H, the product-trapezoidal form of
 tau_f f = eps tau_x y + I^alpha (eps y - f); ``KIND_KV`` (tau_f = 0) carries m = y' (trapezoidal
@@ -14,7 +26,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from .._jit import njit
 from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_RECONTACT,  # noqa: F401
@@ -41,6 +52,107 @@ KV_GRADE_T = 0.01
 RHO_EXP = 1e4
 """The finest graded step, relative to dt: a layer thinner than this is integrated inside one step."""
 
+# -- the kernel's named state: column / row indices of its packed arrays (compile-time constants) ---------
+# cfg: the run's settings (float64), filled by the Python wrapper
+CF_H = 0            # nominal step dt
+CF_T_END = 1
+CF_MU = 2           # friction coefficient
+CF_FRICTION = 3     # friction mode (FR_*)
+CF_USE_SOE = 4      # 1: sum-of-exponentials memory, 0: direct sums
+CF_N_DIRECT = 5     # nodes of a rod's history summed directly before it is compressed
+CF_THETA = 6        # first graded step after a contact, relative to t_r
+CF_RATIO = 7        # ratio of the graded steps
+CF_KV_T = 8         # length of the algebraic grading after a fractional Kelvin-Voigt contact (0: none)
+N_CF = 9
+# rp[i, :]: rod i's float parameters (filled by the wrapper) and state (the kernel's)
+RP_KIND = 0         # KIND_*
+RP_KA = 1           # order of the integral carried: alpha (Zener) or 1 - alpha (Kelvin-Voigt)
+RP_RGA = 2          # 1 / Gamma(ka)
+RP_NOMEM = 3        # 1: no memory (alpha = 1 Zener, alpha = 1 Kelvin-Voigt)
+RP_TAU_X = 4
+RP_TAU_F = 5
+RP_EPS = 6
+RP_GREF = 7         # reference position of the rod's end (its gap, or x where it engaged at a time)
+RP_Y = 8            # viscoelastic compression y at node n
+RP_W2L = 9          # product-trapezoidal weights of the uniform interval [t - 2h, t - h] (left, right) ...
+RP_W2R = 10
+RP_W1L = 11         # ... and of [t - h, t]
+RP_W1R = 12
+RP_F = 13           # force at node n (as _trial reads it)
+RP_CONTACT = 14     # 1: in contact at node n (as _trial reads it)
+RP_UNRESOLVED = 15  # n + 1 for the first step after a contact no graded step resolves (see _history), else 0
+RP_FY = 16          # slider yield force f_y (inf: no slider)
+RP_HARD = 17        # slider hardening H
+RP_P = 18           # plastic set p_n
+RP_SLIPPING = 19    # 1: the slider slips at node n
+RP_PDOT = 20        # p' over the last step
+RP_SLIP_STEP = 21   # length of the last step if the slider slipped through it, else 0
+RP_GAP = 22         # gap (NaN: engaged at a time)
+RP_ENGAGE = 23      # engage_time (NaN: engaged by its gap)
+RP_TREL = 24        # relaxation time t_r = tau_f^(1/alpha) for the graded layer (< 0: no grading)
+RP_ALPHA = 25
+RP_GAPN = 26        # free-end gap (the separation / re-contact event function) at node n
+RP_GR_STEP = 27     # current graded step after a contact / friction switch
+RP_GR_NEXT = 28     # the next graded node
+RP_AG_TC = 29       # algebraic grading t_c + T (k/M)^r of a fractional Kelvin-Voigt rod: t_c, r, T
+RP_AG_R = 30
+RP_AG_T = 31
+N_RP = 32
+# ri[i, :]: rod i's integer state
+RI_ENGAGED = 0
+RI_START = 1        # node of the rod's first contact (its memory starts there)
+RI_PIDX = 2         # first node of the history still summed directly (older is in the SOE modes)
+RI_CONTACT = 3      # 1: in contact now
+RI_K = 4            # number of SOE modes
+RI_GR_ON = 5        # 1: geometric grading active
+RI_AG_ON = 6        # 1: algebraic grading active
+RI_AG_K = 7         # its node counter k and node count M
+RI_AG_M = 8
+RI_HAS_SL = 9       # 1: the rod has a slider
+RI_KV_FRAC = 10     # 1: fractional Kelvin-Voigt rod (alpha < 1, tau_f = 0)
+N_RI = 11
+# wk[:, i]: rod i's values in the tentative step (_trial)
+WK_A = 0            # f = A y + B over the step
+WK_B = 1
+WK_BP = 2           # x at which f = 0
+WK_F = 3            # force, viscoelastic compression, memory variable m at the step's end
+WK_Y = 4
+WK_M = 5
+WK_OGAP = 6         # free-end gap at the step's end
+WK_P = 7            # plastic set at the step's end
+WK_YLD = 8          # yield function f_trial - (f_y + H p_n)
+WK_BY = 9           # x at which the slider starts to slip
+N_WK = 10
+# soe[:, i, l]: rod i's sum-of-exponentials mode l
+SOE_LAM = 0         # rate and weight of the mode (filled by the wrapper)
+SOE_W = 1
+SOE_U = 2           # the mode's state (the compressed history)
+SOE_EW2 = 3         # w exp(-2 lambda h), E = exp(-lambda h), h P0, h P1: its update over a nominal step
+SOE_E = 4
+SOE_P0 = 5
+SOE_P1 = 6
+N_SOE = 7
+# mem[:, i, n]: the memory variable m of rod i at node n, left and right of the node
+MEM_L = 0
+MEM_R = 1
+# nodes[:, n]: the grid and the block's state
+ND_T = 0
+ND_X = 1
+ND_V = 2
+ND_A = 3
+ND_Q = 4            # friction acting on [t_n, t_{n+1}]
+N_ND = 5
+# rout[:, i, n]: rod outputs
+RO_F = 0            # force (right of the node)
+RO_FL = 1           # force, left limit at the node
+RO_P = 2            # plastic set
+N_RO = 3
+# cand[:, c]: event candidates of a step (cpsi[c]: their event function at the step's start)
+CA_TYPE = 0         # _C_*
+CA_ROD = 1          # rod, -1 for a stop
+CA_HIT = 2          # 1: happened in the step taken
+N_CA = 3
+
 # event candidate types inside a step
 _C_CONTACT = 0
 _C_SEPARATION = 1
@@ -51,7 +163,7 @@ _C_YIELD = 5     # a locked slider starts to slip: psi = f_trial - (f_y + H p)
 _C_YIELD_END = 6  # a slipping slider locks (the rod unloads): psi = -p' at the step's end (see _psi)
 
 
-@njit
+@njit(helper=True)
 def pt_weights(ka, rga, a, b):
     """Product-trapezoidal weights (w_left, w_right) of the interval [t - a, t - b] for I^ka at t.
 
@@ -91,38 +203,38 @@ def pt_weights(ka, rga, a, b):
     return wl, wr
 
 
-@njit
+@njit(helper=True)
 def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i."""
-    if rp[i, 3] != 0.0:
+    if rp[i, RP_NOMEM] != 0.0:
         return 0.0, 1.0
-    mL = mem[0]
-    mR = mem[1]
-    ka = rp[i, 1]
-    rga = rp[i, 2]
+    mL = mem[MEM_L]
+    mR = mem[MEM_R]
+    ka = rp[i, RP_KA]
+    rga = rp[i, RP_RGA]
     tau = tnew - t[n]
-    st = ri[i, 1]
-    p = ri[i, 2]
-    K = ri[i, 4]
+    st = ri[i, RI_START]
+    p = ri[i, RI_PIDX]
+    K = ri[i, RI_K]
     tolh = 1e-10 * h   # nominal steps k h - (k-1) h differ from h by rounding only
     if use_soe and p == n - 1 and p > st and abs(tau - h) <= tolh and abs(t[n] - t[n - 1] - h) <= tolh:
-        ew2 = soe[3, i]
-        U = soe[2, i]
+        ew2 = soe[SOE_EW2, i]
+        U = soe[SOE_U, i]
         acc = 0.0
         for l in range(K):
             acc += ew2[l] * U[l]
-        acc += rp[i, 9] * mR[i, n - 1] + rp[i, 10] * mL[i, n] + rp[i, 11] * mR[i, n]
-        return acc, rp[i, 12]
+        acc += rp[i, RP_W2L] * mR[i, n - 1] + rp[i, RP_W2R] * mL[i, n] + rp[i, RP_W1L] * mR[i, n]
+        return acc, rp[i, RP_W1R]
     acc = 0.0
     if use_soe and p > st:
         lag = tnew - t[p]
         for l in range(K):
-            acc += soe[1, i, l] * math.exp(-soe[0, i, l] * lag) * soe[2, i, l]
+            acc += soe[SOE_W, i, l] * math.exp(-soe[SOE_LAM, i, l] * lag) * soe[SOE_U, i, l]
     for j in range(p, n):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
     wl, wr = pt_weights(ka, rga, tau, 0.0)
-    if rp[i, 15] != 0.0 and (rp[i, 15] == n + 1.0 or tau <= BE_MAX * h):
+    if rp[i, RP_UNRESOLVED] != 0.0 and (rp[i, RP_UNRESOLVED] == n + 1.0 or tau <= BE_MAX * h):
         # first step after a (re-)contact of a rod whose layer no step resolves: m constant (= its new
         # value) over the step, an L-stable start that does not excite the trapezoid's parasitic root
         return acc, wl + wr
@@ -130,7 +242,7 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     return acc, wr
 
 
-@njit
+@njit(inline="always")
 def _relax_moments(rho):
     """M_k = int_0^1 rho exp(-rho (1 - w)) w^k dw for k = 0, 1, 2 (stable for every rho > 0)."""
     if rho < 0.5:
@@ -154,7 +266,7 @@ def _relax_moments(rho):
     return m0, m1, m2
 
 
-@njit
+@njit(helper=True)
 def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
     """(A, B) with f_{n+1} = A y_{n+1} + B for a standard (alpha = 1) Zener rod over a step tau.
 
@@ -188,57 +300,62 @@ def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
     return (1.0 - b) * At + b * Ae, (1.0 - b) * Bt + b * Be
 
 
-@njit
+@njit(inline="always")
+def _kv_pushing(engaged, kind, contact_n, f1, p1, pn):
+    """A Kelvin-Voigt rod in contact over the whole step (at node n and pushing at its end) whose slider,
+    if any, did not slip (scalars: a helper taking the arrays cost ~40 ns a call)."""
+    return engaged != 0 and kind == KIND_KV and contact_n != 0.0 and f1 > 0.0 and p1 == pn
+
+
+@njit(helper=True)
 def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     """One tentative step of size tau from node n (nothing committed). Returns (x1, v1, a1).
 
-    Packed arrays (few arguments keep the call cheap): nodes = (t, x, v, a); rp[i] = (kind, ka,
-    1/Gamma(ka), no-memory, tau_x, tau_f, eps, g_i, y_n, uniform weights x4, f_n, contact_n); ri[i] = (engaged, start,
-    merged index, sort slot, K); soe = (lambda, w, U, w exp(-2 lambda h)); mem = (m left, m right);
-    wk = (A, B, breakpoint, f, y, m, free-end gap, p, yield function, yield breakpoint) of the step.
-    rp[i, 13:15] = (f, in contact) at node n.
+    The arrays are the kernel's named state (layouts at the top of this module: ``nodes`` ND_*, ``rp`` RP_*,
+    ``ri`` RI_*, ``soe`` SOE_*, ``mem`` MEM_*); the step's values go to ``wk`` (WK_*); each array is passed
+    whole, as few arguments keep the call cheap.
 
-    Plastic slider (issue 11): rp[i, 16:22] = (f_y (inf: none), H, p_n, slipping at n, p' on the last
-    step, length of the last step if the slider slipped through it, else 0). y is the
+    Plastic slider: with RP_FY < inf (RP_HARD, RP_P, RP_SLIPPING, RP_PDOT, RP_SLIP_STEP), y is the
     viscoelastic part y_ve = x - g - p; with the locked trial f_tr = A (x - g - p_n) + B and
     fY = f_y + H p_n the slider slips by dp = max(0, f_tr - fY)/(A + H) (then f = fY + H dp), so each rod's
     force is monotone piecewise linear in x_{n+1} with breakpoints at f = 0 and at f = fY (slope A, then
     A H/(A + H)); ``so`` (2R) holds the sorted breakpoints (k < R: f = 0 of rod k; R + k: yield of rod k).
     """
     R = rp.shape[0]
-    t = nodes[0]
-    xn = nodes[1, n]
-    vn = nodes[2, n]
-    an = nodes[3, n]
-    mR = mem[1]
-    A = wk[0]
-    B = wk[1]
-    bp = wk[2]
-    by = wk[9]
+    t = nodes[ND_T]
+    xn = nodes[ND_X, n]
+    vn = nodes[ND_V, n]
+    an = nodes[ND_A, n]
+    mR = mem[MEM_R]
+    A = wk[WK_A]
+    B = wk[WK_B]
+    bp = wk[WK_BP]
+    by = wk[WK_BY]
     tnew = t[n] + tau
     for i in range(R):
-        if ri[i, 0] == 0:
+        if ri[i, RI_ENGAGED] == 0:
             continue
-        tx = rp[i, 4]
-        ep = rp[i, 6]
-        if rp[i, 0] == 2.0:
+        tx = rp[i, RP_TAU_X]
+        ep = rp[i, RP_EPS]
+        if rp[i, RP_KIND] == KIND_ZENER1:
             # y_ve' = v - p' at the node (p' = 0 unless the slider slips; only the exponential branch uses it)
-            A[i], B[i] = _zener1_step(tau, tx, rp[i, 5], ep, rp[i, 8], vn - rp[i, 20], rp[i, 13], rp[i, 14] != 0.0)
+            A[i], B[i] = _zener1_step(tau, tx, rp[i, RP_TAU_F], ep, rp[i, RP_Y], vn - rp[i, RP_PDOT], rp[i, RP_F],
+                                      rp[i, RP_CONTACT] != 0.0)
             bp[i] = _gref(rp, i) - B[i] / A[i]
-            if rp[i, 16] < math.inf:
-                by[i] = bp[i] + (rp[i, 16] + rp[i, 17] * rp[i, 18]) / A[i]
+            if rp[i, RP_FY] < math.inf:
+                by[i] = bp[i] + (rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]) / A[i]
             continue
         H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
-        if rp[i, 0] == 0.0:
-            den = rp[i, 5] + c0
+        if rp[i, RP_KIND] == KIND_ZENER:
+            den = rp[i, RP_TAU_F] + c0
             A[i] = ep * (tx + c0) / den
             B[i] = H / den
         else:
             A[i] = ep * (1.0 + 2.0 * tx * c0 / tau)
-            B[i] = ep * tx * (H - c0 * (2.0 * rp[i, 8] / tau + mR[i, n]))
+            B[i] = ep * tx * (H - c0 * (2.0 * rp[i, RP_Y] / tau + mR[i, n]))
         bp[i] = _gref(rp, i) - B[i] / A[i]
-        if rp[i, 16] < math.inf:
-            by[i] = bp[i] + (rp[i, 16] + rp[i, 17] * rp[i, 18]) / A[i]
+        if rp[i, RP_FY] < math.inf:
+            by[i] = bp[i] + (rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]) / A[i]
     if stuck:
         x1 = xn
     else:
@@ -250,10 +367,10 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         # insertion sort (stable) of rod i's f = 0 breakpoint (entry i) then its yield breakpoint (R + i), written
         # out here: a helper taking the arrays cost ~0.1 us a step in reference counting (issue 11 perf)
         for i in range(R):
-            if ri[i, 0] == 0:
+            if ri[i, RI_ENGAGED] == 0:
                 continue
             for e in (i, R + i):
-                if e >= R and not rp[i, 16] < math.inf:
+                if e >= R and not rp[i, RP_FY] < math.inf:
                     break
                 key = bp[i] if e < R else by[i]
                 k = m
@@ -278,7 +395,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
             else:
                 e -= R
                 b = by[e]
-                d = -A[e] * A[e] / (A[e] + rp[e, 17])
+                d = -A[e] * A[e] / (A[e] + rp[e, RP_HARD])
             x1 = (r + cc * T) / (1.0 + cc * S)
             if x1 <= b:
                 done = True
@@ -289,40 +406,40 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
             x1 = (r + cc * T) / (1.0 + cc * S)
     F = 0.0
     for i in range(R):
-        if ri[i, 0] == 0:
-            wk[3, i] = 0.0
+        if ri[i, RI_ENGAGED] == 0:
+            wk[WK_F, i] = 0.0
             continue
         g = _gref(rp, i)
         y = x1 - g
         tr = A[i] * y + B[i]
-        wk[6, i] = y - (bp[i] - g)
-        wk[7, i] = rp[i, 18]
-        if rp[i, 16] < math.inf:
-            fY = rp[i, 16] + rp[i, 17] * rp[i, 18]
-            wk[8, i] = tr - fY
+        wk[WK_OGAP, i] = y - (bp[i] - g)
+        wk[WK_P, i] = rp[i, RP_P]
+        if rp[i, RP_FY] < math.inf:
+            fY = rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]
+            wk[WK_YLD, i] = tr - fY
             if tr > fY:
-                dp = (tr - fY) / (A[i] + rp[i, 17])
-                tr = fY + rp[i, 17] * dp
+                dp = (tr - fY) / (A[i] + rp[i, RP_HARD])
+                tr = fY + rp[i, RP_HARD] * dp
                 y -= dp
-                wk[7, i] = rp[i, 18] + dp
+                wk[WK_P, i] = rp[i, RP_P] + dp
         if tr > 0.0:
-            wk[3, i] = tr
+            wk[WK_F, i] = tr
         else:
-            wk[3, i] = 0.0
+            wk[WK_F, i] = 0.0
             y = bp[i] - g
-        wk[4, i] = y
-        if rp[i, 0] == 2.0:
-            wk[5, i] = 0.0
-        elif rp[i, 0] == 0.0:
-            wk[5, i] = rp[i, 6] * y - wk[3, i]
+        wk[WK_Y, i] = y
+        if rp[i, RP_KIND] == KIND_ZENER1:
+            wk[WK_M, i] = 0.0
+        elif rp[i, RP_KIND] == KIND_ZENER:
+            wk[WK_M, i] = rp[i, RP_EPS] * y - wk[WK_F, i]
         else:
-            wk[5, i] = 2.0 * (y - rp[i, 8]) / tau - mR[i, n]
-        F += wk[3, i]
+            wk[WK_M, i] = 2.0 * (y - rp[i, RP_Y]) / tau - mR[i, n]
+        F += wk[WK_F, i]
     if stuck:
         return x1, 0.0, 0.0
     a1 = -(F + q_now)
     v1 = vn + 0.5 * tau * (an + a1)
-    # Only a Kelvin-Voigt rod in contact at node n (rp[i, 14]) is in contact over the step. A rod separated
+    # Only a Kelvin-Voigt rod in contact at node n (rp[i, RP_CONTACT]) is in contact over the step. A rod separated
     # at node n that the trial puts in contact is at its re-contact instant (the event search cuts the step
     # there, and whether A y + B lands at +1e-17 or -1e-17 is rounding): its values at the step's end are
     # left limits (f ~ 0, the separated y'), the jump to eps (y + tau_x v) is applied at the node after the
@@ -330,10 +447,9 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     # (v off by tau f / 2, erratic in dt) and make the re-contact event function jump.
     smooth = False
     for i in range(R):
-        # an alpha = 1 Kelvin-Voigt rod in contact over the step (at node n, rp[i, 14], and pushing at its end)
-        # whose slider, if any, did not slip (tested inline: a helper taking the arrays cost ~40 ns a call)
-        if (ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0
-                and wk[7, i] == rp[i, 18]):
+        # an alpha = 1 Kelvin-Voigt rod in contact over the step whose slider, if any, did not slip
+        if rp[i, RP_NOMEM] != 0.0 and _kv_pushing(ri[i, RI_ENGAGED], rp[i, RP_KIND], rp[i, RP_CONTACT], wk[WK_F, i],
+                                                  wk[WK_P, i], rp[i, RP_P]):
             smooth = True
     if smooth:
         # alpha = 1 Kelvin-Voigt rods in contact (their slider, if any, locked): f = eps (y + tau_x v1) from the
@@ -341,75 +457,91 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         # v1 follow, so the acceleration carried to the next step is the one of the stored forces
         F = 0.0
         for i in range(R):
-            if (ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 3] != 0.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0
-                    and wk[7, i] == rp[i, 18]):
-                F += max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
+            if rp[i, RP_NOMEM] != 0.0 and _kv_pushing(ri[i, RI_ENGAGED], rp[i, RP_KIND], rp[i, RP_CONTACT],
+                                                      wk[WK_F, i], wk[WK_P, i], rp[i, RP_P]):
+                F += max(rp[i, RP_EPS] * (wk[WK_Y, i] + rp[i, RP_TAU_X] * v1), 0.0)
             else:
-                F += wk[3, i]
+                F += wk[WK_F, i]
         a1 = -(F + q_now)
         v1 = vn + 0.5 * tau * (an + a1)
     for i in range(R):
-        if ri[i, 0] != 0 and rp[i, 0] == 1.0 and rp[i, 14] != 0.0 and wk[3, i] > 0.0 and wk[7, i] == rp[i, 18]:
+        if _kv_pushing(ri[i, RI_ENGAGED], rp[i, RP_KIND], rp[i, RP_CONTACT], wk[WK_F, i], wk[WK_P, i], rp[i, RP_P]):
             # a Kelvin-Voigt rod in contact (since node n at least): y' = v. The trapezoidal derivative
             # 2 (y1 - y_n)/tau - y'_n equals
             # v1 algebraically, but its parasitic root -1 would carry the rounding of the difference on
             # undamped (a +-1e-9 force ringing that spoils slow separation crossings): keep v1 itself
-            wk[5, i] = v1
-            if rp[i, 3] != 0.0:
+            wk[WK_M, i] = v1
+            if rp[i, RP_NOMEM] != 0.0:
                 # alpha = 1: f = eps (y + tau_x v1) from the smooth v1, not A y + B (A ~ 2 eps tau_x / tau makes
                 # that difference lose ~1e-11 to cancellation); the free-end gap f / A follows it
-                fs = max(rp[i, 6] * (wk[4, i] + rp[i, 4] * v1), 0.0)
-                wk[3, i] = fs
-                wk[6, i] = fs / A[i]
+                fs = max(rp[i, RP_EPS] * (wk[WK_Y, i] + rp[i, RP_TAU_X] * v1), 0.0)
+                wk[WK_F, i] = fs
+                wk[WK_OGAP, i] = fs / A[i]
     return x1, v1, a1
 
 
-@njit
-def _kv_grade_start(i, tc, h, t_end, alpha, kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T):
+@njit(helper=True)
+def _kv_grade_start(i, tc, h, t_end, kv_t, rp, ri):
     """Start the graded mesh t_k = tc + T (k/M)^r, r = 2/(2 - alpha), after a contact of a fractional
     Kelvin-Voigt rod (force ~ (t - tc)^(1 - alpha)): its first step is O(h^r), so the trapezoidal
     mechanics' local error O(step^(2 - alpha)) is O(h^2); M = ceil(r T / h) keeps every step <= h."""
     T = min(kv_t, t_end - tc)
     if kv_t <= 0.0 or T <= h:
         return
-    r = 2.0 / (2.0 - alpha)
-    ag_on[i] = True
-    ag_tc[i] = tc
-    ag_k[i] = 0
-    ag_M[i] = int(math.ceil(r * T / h))
-    ag_r[i] = r
-    ag_T[i] = T
+    r = 2.0 / (2.0 - rp[i, RP_ALPHA])
+    ri[i, RI_AG_ON] = 1
+    rp[i, RP_AG_TC] = tc
+    ri[i, RI_AG_K] = 0
+    ri[i, RI_AG_M] = int(math.ceil(r * T / h))
+    rp[i, RP_AG_R] = r
+    rp[i, RP_AG_T] = T
 
 
-@njit
-def _kv_cap(i, f, y, yd, eps, tau_x, rp):
+@njit(helper=True)
+def _grade_layer(i, n1, tn, h, theta, unresolved, rp, ri):
+    """Start the geometric grading at node n1 (time tn) for a stiff rod i (theta t_r < h): steps from
+    max(theta t_r, GRADE_FLOOR h), growing by the grading ratio to h (see _advance_grading). With
+    ``unresolved`` (a contact or re-contact) a Zener rod whose layer no step resolves starts with an
+    L-stable step (RP_UNRESOLVED, see _history)."""
+    trel = rp[i, RP_TREL]
+    if not (trel >= 0.0 and theta * trel < h):
+        return
+    ri[i, RI_GR_ON] = 1
+    rp[i, RP_GR_STEP] = max(theta * trel, GRADE_FLOOR * h)
+    rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
+    if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:
+        rp[i, RP_UNRESOLVED] = n1 + 1.0
+
+
+@njit(inline="always")
+def _kv_cap(i, f, y, yd, rp):
     """An alpha = 1 Kelvin-Voigt rod's force jump at a contact or re-contact, f = eps (y + tau_x y'), against
     its slider: above f_y + H p the slider slips from that node on, so the force is capped there and
     y_ve' = (f/eps - y)/tau_x. Returns (f, y_ve', slips)."""
-    if rp[i, 16] < math.inf:
-        fY = rp[i, 16] + rp[i, 17] * rp[i, 18]
+    if rp[i, RP_FY] < math.inf:
+        fY = rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]
         if f > fY:
-            return fY, (fY / eps - y) / tau_x, True
+            return fY, (fY / rp[i, RP_EPS] - y) / rp[i, RP_TAU_X], True
     return f, yd, False
 
 
-@njit
+@njit(inline="always")
 def _gref(rp, i):
     """The reference position of rod i's viscoelastic part: its gap, plus its plastic set with a slider."""
-    if rp[i, 16] < math.inf:
-        return rp[i, 7] + rp[i, 18]
-    return rp[i, 7]
+    if rp[i, RP_FY] < math.inf:
+        return rp[i, RP_GREF] + rp[i, RP_P]
+    return rp[i, RP_GREF]
 
 
-@njit
+@njit(helper=True)
 def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     """Event functions, normalised so that the event has happened when psi > 0.
 
     Scalars only, read by the caller for the candidate's rod: dx = x1 - gap (contact), ogap = the free-end
-    gap wk[6] (separation / re-contact), fyl = the yield function wk[8], d2 = p_{n+1} - p_n, pd1 = p' on the
-    last step and h1 its length (yield-end). With the arrays as arguments numba did not inline this function
-    and each of its ~5 calls a step paid the call and the arrays' reference counting (pt2 1.55x slower on
-    models without sliders after issue 11).
+    gap wk[WK_OGAP] (separation / re-contact), fyl = the yield function wk[WK_YLD], d2 = p_{n+1} - p_n,
+    pd1 = p' on the last step and h1 its length (yield-end). With the arrays as arguments numba did not
+    inline this function and each of its ~5 calls a step paid the call and the arrays' reference counting
+    (pt2 1.55x slower on models without sliders).
 
     The slider's end of slip (yield-end) is p' = 0: p' at the step's end is taken from the quadratic through
     p_{n-1}, p_n and the trial's p_{n+1} (second order, so the event time is); in the first step after the
@@ -437,100 +569,287 @@ def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     return -s * v1
 
 
+@njit(inline="always")
+def _psi_of(c, s, x1, v1, tau, h, rp, wk, cand):
+    """Event function of candidate c for the tentative step in ``wk`` ending at (x1, v1)."""
+    rc = max(cand[CA_ROD, c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
+    return _psi(cand[CA_TYPE, c], s, x1 - rp[rc, RP_GAP], v1, wk[WK_OGAP, rc], wk[WK_YLD, rc],
+                wk[WK_P, rc] - rp[rc, RP_P], rp[rc, RP_PDOT], rp[rc, RP_SLIP_STEP], tau, h)
+
+
+@njit(inline="always")
+def _ag_node(tc, T, k, M, r):
+    """Node k of the algebraically graded mesh tc + T (k/M)^r (see _kv_grade_start)."""
+    return tc + T * (k / M) ** r
+
+
+@njit(helper=True)
+def _init_uniform(h, rp, ri, soe):
+    """The weights of a nominal step h that every uniform step reuses: the product-trapezoidal weights
+    of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1)."""
+    for i in range(rp.shape[0]):
+        if rp[i, RP_NOMEM] != 0.0:
+            continue
+        ka = rp[i, RP_KA]
+        rga = rp[i, RP_RGA]
+        wl, wr = pt_weights(ka, rga, 2.0 * h, h)
+        rp[i, RP_W2L] = wl
+        rp[i, RP_W2R] = wr
+        wl, wr = pt_weights(ka, rga, h, 0.0)
+        rp[i, RP_W1L] = wl
+        rp[i, RP_W1R] = wr
+        for l in range(ri[i, RI_K]):
+            z = soe[SOE_LAM, i, l] * h
+            p0, p1 = phi_coeffs(z)
+            soe[SOE_E, i, l] = math.exp(-z)
+            soe[SOE_P0, i, l] = h * p0
+            soe[SOE_P1, i, l] = h * p1
+            soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * math.exp(-2.0 * z)
+
+
+@njit(helper=True)
+def _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, grade):
+    """Rod i touches the wall at node n (its RP_GREF set by the caller): its memory starts here (y = 0,
+    m = 0, or y' = v for a Kelvin-Voigt rod); an alpha = 1 Kelvin-Voigt rod's force jumps to
+    eps tau_x v (unilateral: nothing while the block moves away), against its slider if it has one;
+    events contact (and yield); the graded steps of its contact layer start (``grade``: the geometric
+    ones too). Returns the event count."""
+    h = cfg[CF_H]
+    v = nodes[ND_V, n]
+    tn = nodes[ND_T, n]
+    ri[i, RI_ENGAGED] = 1
+    ri[i, RI_CONTACT] = 1
+    ri[i, RI_START] = n
+    ri[i, RI_PIDX] = n
+    rp[i, RP_Y] = 0.0
+    rp[i, RP_GAPN] = 0.0
+    mem[MEM_L, i, n] = 0.0
+    mem[MEM_R, i, n] = v if rp[i, RP_KIND] == KIND_KV else 0.0
+    for l in range(ri[i, RI_K]):
+        soe[SOE_U, i, l] = 0.0
+    f = 0.0
+    slips = False
+    if rp[i, RP_NOMEM] != 0.0 and rp[i, RP_KIND] == KIND_KV:
+        # the jump f = eps tau_x y' with y = 0; a rod engaged (at its engage_time) while the block moves away
+        # pushes nothing: contact is unilateral, f = max(0, .), and it separates at once
+        f = max(rp[i, RP_EPS] * rp[i, RP_TAU_X] * v, 0.0)
+        if ri[i, RI_HAS_SL] != 0:
+            f, mem[MEM_R, i, n], slips = _kv_cap(i, f, 0.0, mem[MEM_R, i, n], rp)
+    rout[RO_F, i, n] = f
+    nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_CONTACT, i)
+    if slips:
+        rp[i, RP_SLIPPING] = 1.0
+        nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD, i)
+    if ri[i, RI_KV_FRAC] != 0:
+        _kv_grade_start(i, tn, h, cfg[CF_T_END], cfg[CF_KV_T], rp, ri)
+    if grade:
+        _grade_layer(i, n, tn, h, cfg[CF_THETA], True, rp, ri)
+    return nev
+
+
+@njit(helper=True)
+def _recontact(i, n1, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev):
+    """Rod i's free end meets the wall again at node n1: a Kelvin-Voigt rod's y' jumps to the block
+    velocity (an alpha = 1 one's force to eps (y + tau_x v), against its slider); the contact layer is
+    graded again. Returns the event count."""
+    h = cfg[CF_H]
+    v = nodes[ND_V, n1]
+    tn = nodes[ND_T, n1]
+    ri[i, RI_CONTACT] = 1
+    rp[i, RP_GAPN] = 0.0
+    nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_RECONTACT, i)
+    if rp[i, RP_KIND] == KIND_KV:
+        mem[MEM_R, i, n1] = v        # y' jumps to the block velocity: right-hand value
+        if rp[i, RP_NOMEM] != 0.0:
+            y = rp[i, RP_Y]
+            f = max(rp[i, RP_EPS] * (y + rp[i, RP_TAU_X] * v), 0.0)  # the Kelvin-Voigt jump
+            if ri[i, RI_HAS_SL] != 0:
+                f, mem[MEM_R, i, n1], slips = _kv_cap(i, f, y, mem[MEM_R, i, n1], rp)
+                if slips:
+                    rp[i, RP_SLIPPING] = 1.0
+                    nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD, i)
+            rout[RO_F, i, n1] = f
+        elif ri[i, RI_KV_FRAC] != 0:
+            _kv_grade_start(i, tn, h, cfg[CF_T_END], cfg[CF_KV_T], rp, ri)
+    _grade_layer(i, n1, tn, h, cfg[CF_THETA], True, rp, ri)
+    return nev
+
+
+@njit(helper=True)
+def _illinois(c, p0, p1, tau, n, q_now, stuck, s, cfg, nodes, rp, ri, soe, mem, wk, so, cand):
+    """The instant in the step where candidate c's event function (p0 <= 0 at node n, p1 > 0 after tau)
+    turns positive: the Illinois method (modified regula falsi, keeping the event side) on the step map,
+    to 1e-13 of the step (bisection for a yield end). Leaves ``wk`` holding the last trial."""
+    h = cfg[CF_H]
+    use_soe = cfg[CF_USE_SOE] != 0.0
+    lo = 0.0
+    flo = p0
+    hi = tau
+    fhi = p1
+    side = 0
+    for _ in range(200):
+        if hi - lo <= 1e-13 * tau:
+            break
+        cpt = (lo * fhi - hi * flo) / (fhi - flo)
+        if cand[CA_TYPE, c] == _C_YIELD_END or not (cpt > lo and cpt < hi):
+            cpt = 0.5 * (lo + hi)
+        xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
+        fc = _psi_of(c, s, xc, vc, cpt, h, rp, wk, cand)
+        if fc > 0.0:
+            hi = cpt
+            fhi = fc
+            if side == -1:
+                flo *= 0.5
+            side = -1
+        else:
+            lo = cpt
+            flo = fc
+            if side == 1:
+                fhi *= 0.5
+            side = 1
+    return hi
+
+
+@njit(helper=True)
+def _event_at_node(c, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind, ev_rod, nev):
+    """Candidate c happens at node n itself (e.g. x_n equals a rod's gap, or a rod is at its yield force
+    and loads further): apply it there; the caller re-takes the step. Returns the event count."""
+    i = cand[CA_ROD, c]
+    tn = nodes[ND_T, n]
+    ctype = cand[CA_TYPE, c]
+    if ctype == _C_YIELD:
+        # the rod is at its yield force at node n and loads further: it slips from here
+        rp[i, RP_SLIPPING] = 1.0
+        return _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD, i)
+    if ctype == _C_SEPARATION:
+        ri[i, RI_CONTACT] = 0
+        nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_SEPARATION, i)
+    elif ctype == _C_RECONTACT:
+        ri[i, RI_CONTACT] = 1
+        nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_RECONTACT, i)
+    elif ctype == _C_CONTACT:
+        # x_n == gap exactly: engage now, then redo the step
+        rp[i, RP_GREF] = rp[i, RP_GAP]
+        nev = _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, False)
+        nodes[ND_A, n] -= rout[RO_F, i, n]
+    rp[i, RP_GAPN] = 0.0
+    rp[i, RP_F] = rout[RO_F, i, n]
+    rp[i, RP_CONTACT] = 1.0 if ri[i, RI_CONTACT] != 0 else 0.0
+    return nev
+
+
+@njit(helper=True)
+def _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_rod, nev):
+    """The located events of the step that ended at node n1 (contacts excepted): separation, re-contact,
+    yield onset and end, the block's stop. Returns (event count, a force jumped at n1, the block stopped)."""
+    tn = nodes[ND_T, n1]
+    changed = False
+    stop_hit = False
+    for c in range(nc):
+        if cand[CA_HIT, c] == 0:
+            continue
+        i = cand[CA_ROD, c]
+        ctype = cand[CA_TYPE, c]
+        if ctype == _C_SEPARATION:
+            ri[i, RI_CONTACT] = 0
+            rp[i, RP_GAPN] = 0.0
+            nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_SEPARATION, i)
+        elif ctype == _C_RECONTACT:
+            nev = _recontact(i, n1, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev)
+            changed = changed or (rp[i, RP_NOMEM] != 0.0 and rp[i, RP_KIND] == KIND_KV)
+        elif ctype == _C_YIELD:
+            rp[i, RP_SLIPPING] = 1.0
+            nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD, i)
+        elif ctype == _C_YIELD_END:
+            rp[i, RP_SLIPPING] = 0.0
+            rp[i, RP_PDOT] = 0.0
+            rp[i, RP_SLIP_STEP] = 0.0
+            nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD_END, i)
+        elif ctype == _C_STOP or ctype == _C_STOP0:
+            stop_hit = True
+    return nev, changed, stop_hit
+
+
+@njit(helper=True)
+def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rp, ri, ev_t, ev_kind, ev_rod, nev):
+    """The block stops at node n1 (rods' total force F there): the approach ends at the first stop after a
+    contact (and after-approach friction switches on); with friction on and |F| <= mu it is captured
+    (or, before any contact, stays at rest), else it slips in the direction of -F. Returns (event count,
+    direction s, friction q, friction on, approach ended, at rest, captured)."""
+    h = cfg[CF_H]
+    mu = cfg[CF_MU]
+    tn = nodes[ND_T, n1]
+    nodes[ND_V, n1] = 0.0
+    stuck = False
+    done = False
+    if not approach_ended and ever_contact and s > 0.0:
+        approach_ended = True
+        nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_APPROACH_END, -1)
+        if int(cfg[CF_FRICTION]) == FR_AFTER_APPROACH:
+            activated = True
+    if activated and abs(F) <= mu:
+        if ever_contact:
+            nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_CAPTURE, -1)
+            nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_IMPACT_END, -1)
+            done = True
+        else:
+            stuck = True
+        q_now = -F
+    else:
+        if F > 0.0:
+            s = -1.0
+        elif F < 0.0:
+            s = 1.0
+        else:
+            s = -s
+        q_now = mu * s if activated else 0.0
+    if activated:
+        # friction switches on or flips: the acceleration jumps, and a stiff rod's force
+        # follows within t_r; resolve that layer like a contact
+        for i in range(rp.shape[0]):
+            if ri[i, RI_ENGAGED] != 0 and ri[i, RI_CONTACT] != 0:
+                _grade_layer(i, n1, tn, h, cfg[CF_THETA], False, rp, ri)
+    return nev, s, q_now, activated, approach_ended, stuck, done
+
+
 @njit
-def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga, nomem, trel,
-            mu, friction_mode, use_soe, n_direct, grade_theta, grade_ratio, kv_t,
-            lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl):
+def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
-    ``nodes`` (4, cap) receives t, x, v, a; q, phase and f (rods, cap) too, up to the returned last
-    index; ``fl`` (rods, cap) the left limits of the forces at the nodes (they differ from f where a
-    Kelvin-Voigt force jumps, at a contact or re-contact). q[n] is the friction acting on [t_n, t_{n+1}].
-    ``fy``, ``hard`` (rods): each rod's slider (f_y = inf: none); ``pl`` (rods, cap) receives the plastic sets.
-    Returns (last index, number of events, status).
+    Every array is allocated (zeros) by the caller, with the layouts named at the top of this module:
+    ``cfg`` (N_CF) the run's settings; ``rp`` (rods, N_RP) and ``ri`` (rods, N_RI) the rods' parameters
+    (filled) and state; ``soe`` (N_SOE, rods, K) the SOE modes (SOE_LAM, SOE_W filled); ``mem``
+    (2, rods, cap) the memory variables; ``wk`` (N_WK, rods) the tentative step, with wk[WK_BY] = inf;
+    ``so`` (2 rods) its sorted breakpoints; ``cand`` (N_CA, 3 rods + 1) and ``cpsi`` the event candidates.
+    Outputs up to the returned last index: ``nodes`` (N_ND, cap) t, x, v, a, q (q[n] the friction acting
+    on [t_n, t_{n+1}]); ``rout`` (N_RO, rods, cap) the forces, their left limits at the nodes (they differ
+    where a Kelvin-Voigt force jumps, at a contact or re-contact) and the plastic sets; ``phase``; the
+    events in ``ev_t``, ``ev_kind``, ``ev_rod``. Returns (last index, number of events, status).
     """
-    R = alpha.size
+    R = rp.shape[0]
     cap = nodes.shape[1]
-    Kmax = lam.shape[1]
-    t = nodes[0]
-    x = nodes[1]
-    v = nodes[2]
-    a = nodes[3]
-    mem = np.zeros((2, R, cap))
-    mL = mem[0]
-    mR = mem[1]
-    soe = np.zeros((4, R, Kmax))
-    for i in range(R):  # element loops: a whole-array assignment makes numba compile its shape-error path
-        for k in range(Kmax):
-            soe[0, i, k] = lam[i, k]
-            soe[1, i, k] = wts[i, k]
-    U = soe[2]
-    uni_ew2 = soe[3]
-    rp = np.zeros((R, 22))
-    ri = np.zeros((R, 5), dtype=np.int64)
-    wk = np.zeros((10, R))
-    so = np.zeros(2 * R, dtype=np.int64)
-    has_sl = np.zeros(R, dtype=np.bool_)
-    for i in range(R):
-        rp[i, 0] = kind[i]
-        rp[i, 1] = ka[i]
-        rp[i, 2] = rga[i]
-        rp[i, 3] = 1.0 if nomem[i] else 0.0
-        rp[i, 4] = tau_x[i]
-        rp[i, 5] = tau_f[i]
-        rp[i, 6] = eps[i]
-        rp[i, 16] = fy[i]
-        rp[i, 17] = hard[i]
-        has_sl[i] = fy[i] < math.inf
-        wk[9, i] = math.inf
-        ri[i, 4] = Ks[i]
-    uni_E = np.zeros((R, Kmax))
-    uni_P0 = np.zeros((R, Kmax))
-    uni_P1 = np.zeros((R, Kmax))
-    for i in range(R):
-        if nomem[i]:
-            continue
-        wl, wr = pt_weights(ka[i], rga[i], 2.0 * h, h)
-        rp[i, 9] = wl
-        rp[i, 10] = wr
-        wl, wr = pt_weights(ka[i], rga[i], h, 0.0)
-        rp[i, 11] = wl
-        rp[i, 12] = wr
-        for l in range(Ks[i]):
-            z = lam[i, l] * h
-            p0, p1 = phi_coeffs(z)
-            uni_E[i, l] = math.exp(-z)
-            uni_P0[i, l] = h * p0
-            uni_P1[i, l] = h * p1
-            uni_ew2[i, l] = wts[i, l] * math.exp(-2.0 * z)
-
-    engaged = ri[:, 0]
-    contact = np.zeros(R, dtype=np.bool_)
-    start = ri[:, 1]
-    pidx = ri[:, 2]
-    gref = rp[:, 7]
-    ycur = rp[:, 8]
-    gapn = np.zeros(R)          # event function value (gap of the free rod end) at the current node
-    gr_on = np.zeros(R, dtype=np.bool_)
-    ag_on = np.zeros(R, dtype=np.bool_)     # algebraic grading after a fractional Kelvin-Voigt contact
-    ag_tc = np.zeros(R)
-    ag_k = np.zeros(R, dtype=np.int64)
-    ag_M = np.zeros(R, dtype=np.int64)
-    ag_r = np.zeros(R)
-    ag_T = np.zeros(R)
-    kv_frac = np.zeros(R, dtype=np.bool_)
-    for i in range(R):
-        kv_frac[i] = kind[i] == KIND_KV and not nomem[i]
-    gr_step = np.zeros(R)
-    gr_next = np.zeros(R)
-    o_f = wk[3]
-    o_y = wk[4]
-    o_m = wk[5]
-    o_gap = wk[6]
-    c_type = np.zeros(3 * R + 1, dtype=np.int64)
-    c_rod = np.zeros(3 * R + 1, dtype=np.int64)
-    c_psi0 = np.zeros(3 * R + 1)
-    c_hit = np.zeros(3 * R + 1, dtype=np.bool_)
+    h = cfg[CF_H]
+    t_end = cfg[CF_T_END]
+    mu = cfg[CF_MU]
+    friction_mode = int(cfg[CF_FRICTION])
+    use_soe = cfg[CF_USE_SOE] != 0.0
+    n_direct = int(cfg[CF_N_DIRECT])
+    t = nodes[ND_T]
+    x = nodes[ND_X]
+    v = nodes[ND_V]
+    a = nodes[ND_A]
+    q = nodes[ND_Q]
+    f = rout[RO_F]
+    fl = rout[RO_FL]
+    pl = rout[RO_P]
+    mL = mem[MEM_L]
+    mR = mem[MEM_R]
+    lam = soe[SOE_LAM]
+    U = soe[SOE_U]
+    uni_E = soe[SOE_E]
+    uni_P0 = soe[SOE_P0]
+    uni_P1 = soe[SOE_P1]
+    _init_uniform(h, rp, ri, soe)
 
     nev = 0
     s = 1.0                                   # direction of motion
@@ -542,41 +861,17 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
     tol_t = 1e-12 * h
 
     n = 0
-    t[0] = 0.0
-    x[0] = 0.0
     v[0] = 1.0
     q_now = mu * s if activated else 0.0
     for i in range(R):
-        f[i, 0] = 0.0
-        fl[i, 0] = 0.0
-        if (not math.isnan(gap[i]) and gap[i] <= 0.0) or (not math.isnan(engage_time[i]) and engage_time[i] <= 0.0):
-            engaged[i] = 1
-            contact[i] = True
+        if rp[i, RP_GAP] <= 0.0 or rp[i, RP_ENGAGE] <= 0.0:   # (False for NaN)
             ever_contact = True
-            gref[i] = 0.0
-            if kind[i] == KIND_KV:
-                mR[i, 0] = v[0]
-                if nomem[i] and kind[i] == KIND_KV:
-                    f[i, 0] = eps[i] * tau_x[i] * v[0]
-            nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_CONTACT, i)
-            if has_sl[i] and nomem[i] and kind[i] == KIND_KV:
-                f[i, 0], mR[i, 0], slips = _kv_cap(i, f[i, 0], 0.0, mR[i, 0], eps[i], tau_x[i], rp)
-                if slips:
-                    rp[i, 19] = 1.0
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, 0.0, EV_YIELD, i)
-            if kv_frac[i]:
-                _kv_grade_start(i, 0.0, h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
-            if trel[i] >= 0.0 and grade_theta * trel[i] < h:
-                gr_on[i] = True
-                gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
-                gr_next[i] = gr_step[i]
-                if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
-                    rp[i, 15] = 1.0      # the step from node 0 starts unresolved (see _history)
+            nev = _engage(i, 0, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, True)
     F0 = 0.0
     for i in range(R):
         F0 += f[i, 0]
-        rp[i, 13] = f[i, 0]
-        rp[i, 14] = 1.0 if contact[i] else 0.0
+        rp[i, RP_F] = f[i, 0]
+        rp[i, RP_CONTACT] = 1.0 if ri[i, RI_CONTACT] != 0 else 0.0
     q[0] = q_now
     a[0] = -(F0 + q_now)
     phase[0] = PH_APPROACH if ever_contact else PH_FREE
@@ -588,158 +883,103 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         if n + 2 >= cap:
             status = ST_NODE_OVERFLOW
             break
+        # -- the step's end before events: the next nominal node, or an earlier engage_time or graded node --
         k = math.floor(t[n] / h + 1e-9) + 1
         target = k * h
         if target - t[n] < 1e-9 * h:
             target = (k + 1) * h
         target = min(target, t_end)
         for i in range(R):
-            if not engaged[i] and not math.isnan(engage_time[i]) and engage_time[i] > t[n] + tol_t:
-                target = min(target, engage_time[i])
-            if gr_on[i] and gr_next[i] > t[n] + tol_t and gr_next[i] < target:
-                target = gr_next[i]
-            if ag_on[i]:
-                tg = ag_tc[i] + ag_T[i] * ((ag_k[i] + 1.0) / ag_M[i]) ** ag_r[i]
+            if ri[i, RI_ENGAGED] == 0 and not math.isnan(rp[i, RP_ENGAGE]) and rp[i, RP_ENGAGE] > t[n] + tol_t:
+                target = min(target, rp[i, RP_ENGAGE])
+            if ri[i, RI_GR_ON] != 0 and rp[i, RP_GR_NEXT] > t[n] + tol_t and rp[i, RP_GR_NEXT] < target:
+                target = rp[i, RP_GR_NEXT]
+            if ri[i, RI_AG_ON] != 0:
+                tg = _ag_node(rp[i, RP_AG_TC], rp[i, RP_AG_T], ri[i, RI_AG_K] + 1.0, ri[i, RI_AG_M], rp[i, RP_AG_R])
                 if tg > t[n] + tol_t and tg < target:
                     target = tg
         tau = target - t[n]
         x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
-        # -- event candidates in this step ------------------------------------------------------
+        # -- event candidates of this step, with their event functions at node n -----------------------
         nc = 0
         for i in range(R):
-            if not engaged[i]:
-                if not math.isnan(gap[i]):
-                    c_type[nc] = _C_CONTACT
-                    c_rod[nc] = i
-                    c_psi0[nc] = x[n] - gap[i]
+            if ri[i, RI_ENGAGED] == 0:
+                if not math.isnan(rp[i, RP_GAP]):
+                    cand[CA_TYPE, nc] = _C_CONTACT
+                    cand[CA_ROD, nc] = i
+                    cpsi[nc] = x[n] - rp[i, RP_GAP]
                     nc += 1
-            elif contact[i]:
-                if has_sl[i]:
+            elif ri[i, RI_CONTACT] != 0:
+                if ri[i, RI_HAS_SL] != 0:
                     # the slider's events come before a separation at the same instant (it must lock first)
-                    c_rod[nc] = i
-                    if rp[i, 19] == 0.0:
-                        c_type[nc] = _C_YIELD
-                        c_psi0[nc] = min(rp[i, 13] - (rp[i, 16] + rp[i, 17] * rp[i, 18]), 0.0)
+                    if rp[i, RP_SLIPPING] == 0.0:
+                        cand[CA_TYPE, nc] = _C_YIELD
+                        cand[CA_ROD, nc] = i
+                        cpsi[nc] = min(rp[i, RP_F] - (rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]), 0.0)
+                        nc += 1
                     else:
-                        c_type[nc] = _C_YIELD_END
-                        c_psi0[nc] = -1.0   # f = fY at a slipping node: a sign marker (located by bisection)
-                    nc += 1
-                c_type[nc] = _C_SEPARATION
-                c_rod[nc] = i
-                c_psi0[nc] = -gapn[i]
+                        # f = fY at a slipping node: a sign marker (located by bisection)
+                        cand[CA_TYPE, nc] = _C_YIELD_END
+                        cand[CA_ROD, nc] = i
+                        cpsi[nc] = -1.0
+                        nc += 1
+                cand[CA_TYPE, nc] = _C_SEPARATION
+                cand[CA_ROD, nc] = i
+                cpsi[nc] = -rp[i, RP_GAPN]
                 nc += 1
             else:
-                c_type[nc] = _C_RECONTACT
-                c_rod[nc] = i
-                c_psi0[nc] = gapn[i]
+                cand[CA_TYPE, nc] = _C_RECONTACT
+                cand[CA_ROD, nc] = i
+                cpsi[nc] = rp[i, RP_GAPN]
                 nc += 1
         if not stuck and v[n] != 0.0:
-            c_type[nc] = _C_STOP
-            c_rod[nc] = -1
-            c_psi0[nc] = -s * v[n]
+            cand[CA_TYPE, nc] = _C_STOP
+            cand[CA_ROD, nc] = -1
+            cpsi[nc] = -s * v[n]
             nc += 1
         elif not stuck and -s * a[n] < 0.0:
             # the step starts at rest and slips along s: the block may stop again inside it (near the
             # stick threshold the rods relax within the first step); -s v / tau -> -s a_n < 0 as tau -> 0
-            c_type[nc] = _C_STOP0
-            c_rod[nc] = -1
-            c_psi0[nc] = -s * a[n]
+            cand[CA_TYPE, nc] = _C_STOP0
+            cand[CA_ROD, nc] = -1
+            cpsi[nc] = -s * a[n]
             nc += 1
+        # -- the earliest event in the step -----------------------------------------------------------
         best = tau
         best_c = -1
         immediate = -1
         for c in range(nc):
-            rc = max(c_rod[c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
-            p1 = _psi(c_type[c], s, x1 - gap[rc], v1, wk[6, rc], wk[8, rc], wk[7, rc] - rp[rc, 18], rp[rc, 20],
-                      rp[rc, 21], tau, h)
-            p0 = c_psi0[c]
+            rc = max(cand[CA_ROD, c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
+            p1 = _psi(cand[CA_TYPE, c], s, x1 - rp[rc, RP_GAP], v1, wk[WK_OGAP, rc], wk[WK_YLD, rc],
+                      wk[WK_P, rc] - rp[rc, RP_P], rp[rc, RP_PDOT], rp[rc, RP_SLIP_STEP], tau, h)
+            p0 = cpsi[c]
             if p1 > 0.0 and p0 <= 0.0:
                 if p0 == 0.0:
                     immediate = c
                     break
-                # Illinois (modified regula falsi) on the step map psi(tau); keeps the event side
-                lo = 0.0
-                flo = p0
-                hi = tau
-                fhi = p1
-                side = 0
-                for _ in range(200):
-                    if hi - lo <= 1e-13 * tau:
-                        break
-                    cpt = (lo * fhi - hi * flo) / (fhi - flo)
-                    if c_type[c] == _C_YIELD_END or not (cpt > lo and cpt < hi):
-                        cpt = 0.5 * (lo + hi)
-                    xc, vc, ac = _trial(cpt, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
-                    fc = _psi(c_type[c], s, xc - gap[rc], vc, wk[6, rc], wk[8, rc], wk[7, rc] - rp[rc, 18],
-                              rp[rc, 20], rp[rc, 21], cpt, h)
-                    if fc > 0.0:
-                        hi = cpt
-                        fhi = fc
-                        if side == -1:
-                            flo *= 0.5
-                        side = -1
-                    else:
-                        lo = cpt
-                        flo = fc
-                        if side == 1:
-                            fhi *= 0.5
-                        side = 1
+                hi = _illinois(c, p0, p1, tau, n, q_now, stuck, s, cfg, nodes, rp, ri, soe, mem, wk, so, cand)
                 if hi < best:
                     best = hi
                     best_c = c
         if immediate >= 0:
             # the event happens at node n itself (e.g. a rod engaged while the block moves away)
-            c = immediate
-            i = c_rod[c]
-            if c_type[c] == _C_YIELD:
-                # the rod is at its yield force at node n and loads further: it slips from here
-                rp[i, 19] = 1.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_YIELD, i)
-                continue
-            if c_type[c] == _C_SEPARATION:
-                contact[i] = False
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_SEPARATION, i)
-            elif c_type[c] == _C_RECONTACT:
-                contact[i] = True
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_RECONTACT, i)
-            elif c_type[c] == _C_CONTACT:
-                c_psi0[c] = -1.0
-                # x_n == gap exactly: engage now, then redo the step
-                engaged[i] = 1
-                contact[i] = True
-                ever_contact = True
-                start[i] = n
-                pidx[i] = n
-                gref[i] = gap[i]
-                ycur[i] = 0.0
-                mL[i, n] = 0.0
-                mR[i, n] = v[n] if kind[i] == KIND_KV else 0.0
-                slips = False
-                if nomem[i] and kind[i] == KIND_KV:
-                    f[i, n] = eps[i] * tau_x[i] * v[n]
-                    if has_sl[i]:
-                        f[i, n], mR[i, n], slips = _kv_cap(i, f[i, n], 0.0, mR[i, n], eps[i], tau_x[i], rp)
-                    a[n] -= f[i, n]
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_CONTACT, i)
-                if slips:
-                    rp[i, 19] = 1.0
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n], EV_YIELD, i)
-                if kv_frac[i]:
-                    _kv_grade_start(i, t[n], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
-            gapn[i] = 0.0
-            rp[i, 13] = f[i, n]
-            rp[i, 14] = 1.0 if contact[i] else 0.0
+            nev = _event_at_node(immediate, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind, ev_rod,
+                                 nev)
+            ever_contact = ever_contact or cand[CA_TYPE, immediate] == _C_CONTACT
             continue
         if best_c >= 0:
             tau = best
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
+        any_hit = False
         for c in range(nc):
-            rc = max(c_rod[c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
-            c_hit[c] = (c == best_c) or (_psi(c_type[c], s, x1 - gap[rc], v1, wk[6, rc], wk[8, rc],
-                                              wk[7, rc] - rp[rc, 18], rp[rc, 20], rp[rc, 21], tau, h) > 0.0
-                                         and c_psi0[c] <= 0.0)
-        # -- commit node n + 1 ----------------------------------------------------------------------
+            rc = max(cand[CA_ROD, c], 0)
+            hit = c == best_c or (_psi(cand[CA_TYPE, c], s, x1 - rp[rc, RP_GAP], v1, wk[WK_OGAP, rc], wk[WK_YLD, rc],
+                                       wk[WK_P, rc] - rp[rc, RP_P], rp[rc, RP_PDOT], rp[rc, RP_SLIP_STEP], tau, h)
+                                  > 0.0 and cpsi[c] <= 0.0)
+            cand[CA_HIT, c] = 1 if hit else 0
+            any_hit = any_hit or hit
+        # -- commit node n + 1 (the trial in wk) ------------------------------------------------------
         n1 = n + 1
         t[n1] = target
         x[n1] = x1
@@ -747,145 +987,54 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
         a[n1] = a1
         q[n1] = q_now
         for i in range(R):
-            f[i, n1] = o_f[i]
-            fl[i, n1] = o_f[i]
-            if has_sl[i] and engaged[i]:
+            f[i, n1] = wk[WK_F, i]
+            fl[i, n1] = wk[WK_F, i]
+            engaged = ri[i, RI_ENGAGED] != 0
+            if ri[i, RI_HAS_SL] != 0 and engaged:
                 if tau > 1e-9 * h:
-                    dpi = wk[7, i] - rp[i, 18]
-                    rp[i, 20] = dpi / tau
-                    rp[i, 21] = tau if (rp[i, 19] != 0.0 and dpi > 0.0) else 0.0
-                rp[i, 18] = wk[7, i]
-            pl[i, n1] = rp[i, 18]
-            if engaged[i]:
-                mL[i, n1] = o_m[i]
-                mR[i, n1] = o_m[i]
-                ycur[i] = o_y[i]
-                gapn[i] = o_gap[i]
+                    dpi = wk[WK_P, i] - rp[i, RP_P]
+                    rp[i, RP_PDOT] = dpi / tau
+                    rp[i, RP_SLIP_STEP] = tau if (rp[i, RP_SLIPPING] != 0.0 and dpi > 0.0) else 0.0
+                rp[i, RP_P] = wk[WK_P, i]
+            pl[i, n1] = rp[i, RP_P]
+            if engaged:
+                mL[i, n1] = wk[WK_M, i]
+                mR[i, n1] = wk[WK_M, i]
+                rp[i, RP_Y] = wk[WK_Y, i]
+                rp[i, RP_GAPN] = wk[WK_OGAP, i]
+        # -- events at the new node: contacts (by gap or at engage_time), then the located ones ----------
         changed = False
-        # -- events at the new node -------------------------------------------------------------------
         for i in range(R):
-            hit = False
-            if not engaged[i]:
-                if not math.isnan(engage_time[i]):
-                    hit = abs(t[n1] - engage_time[i]) <= tol_t or t[n1] > engage_time[i]
-                    gref[i] = x[n1]
-                else:
-                    for c in range(nc):
-                        if c_type[c] == _C_CONTACT and c_rod[c] == i and c_hit[c]:
-                            hit = True
-                    gref[i] = gap[i]
-            if hit:
-                engaged[i] = 1
-                contact[i] = True
-                ever_contact = True
-                start[i] = n1
-                pidx[i] = n1
-                ycur[i] = 0.0
-                gapn[i] = 0.0
-                mL[i, n1] = 0.0
-                mR[i, n1] = v[n1] if kind[i] == KIND_KV else 0.0
-                f[i, n1] = 0.0
-                slips = False
-                if nomem[i] and kind[i] == KIND_KV:
-                    # the jump f = eps tau_x y' with y = 0; a rod engaged (at its engage_time) while the block
-                    # moves away pushes nothing: contact is unilateral, f = max(0, .), and it separates at once
-                    f[i, n1] = max(eps[i] * tau_x[i] * v[n1], 0.0)
-                    if has_sl[i]:
-                        f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], 0.0, mR[i, n1], eps[i], tau_x[i], rp)
-                    changed = True
-                for l in range(Kmax):
-                    U[i, l] = 0.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CONTACT, i)
-                if slips:
-                    rp[i, 19] = 1.0
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
-                if kv_frac[i]:
-                    _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
-                if trel[i] >= 0.0 and grade_theta * trel[i] < h:
-                    gr_on[i] = True
-                    gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
-                    gr_next[i] = t[n1] + gr_step[i]
-                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
-                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
-        stop_hit = False
-        for c in range(nc):
-            if not c_hit[c]:
+            if ri[i, RI_ENGAGED] != 0:
                 continue
-            i = c_rod[c]
-            if c_type[c] == _C_SEPARATION:
-                contact[i] = False
-                gapn[i] = 0.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_SEPARATION, i)
-            elif c_type[c] == _C_RECONTACT:
-                contact[i] = True
-                gapn[i] = 0.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_RECONTACT, i)
-                if kind[i] == KIND_KV:
-                    mR[i, n1] = v[n1]        # y' jumps to the block velocity: right-hand value
-                    if nomem[i]:
-                        f[i, n1] = max(eps[i] * (ycur[i] + tau_x[i] * v[n1]), 0.0)  # the Kelvin-Voigt jump
-                        changed = True
-                        if has_sl[i]:
-                            f[i, n1], mR[i, n1], slips = _kv_cap(i, f[i, n1], ycur[i], mR[i, n1], eps[i],
-                                                                 tau_x[i], rp)
-                            if slips:
-                                rp[i, 19] = 1.0
-                                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
-                    elif kv_frac[i]:
-                        _kv_grade_start(i, t[n1], h, t_end, alpha[i], kv_t, ag_on, ag_tc, ag_k, ag_M, ag_r, ag_T)
-                if trel[i] >= 0.0 and grade_theta * trel[i] < h:
-                    gr_on[i] = True
-                    gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
-                    gr_next[i] = t[n1] + gr_step[i]
-                    if kind[i] == KIND_ZENER and grade_theta * trel[i] < GRADE_FLOOR * h:
-                        rp[i, 15] = n1 + 1.0     # the step from node n1 starts unresolved (see _history)
-            elif c_type[c] == _C_YIELD:
-                rp[i, 19] = 1.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD, i)
-            elif c_type[c] == _C_YIELD_END:
-                rp[i, 19] = 0.0
-                rp[i, 20] = 0.0
-                rp[i, 21] = 0.0
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_YIELD_END, i)
-            elif c_type[c] == _C_STOP or c_type[c] == _C_STOP0:
-                stop_hit = True
+            hit = False
+            if not math.isnan(rp[i, RP_ENGAGE]):
+                hit = abs(t[n1] - rp[i, RP_ENGAGE]) <= tol_t or t[n1] > rp[i, RP_ENGAGE]
+                rp[i, RP_GREF] = x[n1]
+            else:
+                for c in range(nc):
+                    if cand[CA_TYPE, c] == _C_CONTACT and cand[CA_ROD, c] == i and cand[CA_HIT, c] != 0:
+                        hit = True
+                rp[i, RP_GREF] = rp[i, RP_GAP]
+            if hit:
+                nev = _engage(i, n1, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, True)
+                ever_contact = True
+                changed = changed or (rp[i, RP_NOMEM] != 0.0 and rp[i, RP_KIND] == KIND_KV)
+        stop_hit = False
+        if any_hit:
+            nev, jumped, stop_hit = _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_rod, nev)
+            changed = changed or jumped
         F = 0.0
         for i in range(R):
             F += f[i, n1]
         done = False
         if stop_hit:
-            v[n1] = 0.0
             changed = True
-            if not approach_ended and ever_contact and s > 0.0:
-                approach_ended = True
-                nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_APPROACH_END, -1)
-                if friction_mode == FR_AFTER_APPROACH:
-                    activated = True
-            if activated and abs(F) <= mu:
-                if ever_contact:
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CAPTURE, -1)
-                    nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_IMPACT_END, -1)
-                    status = ST_CAPTURE
-                    done = True
-                else:
-                    stuck = True
-                q_now = -F
-            else:
-                if F > 0.0:
-                    s = -1.0
-                elif F < 0.0:
-                    s = 1.0
-                else:
-                    s = -s
-                q_now = mu * s if activated else 0.0
-            if activated:
-                # friction switches on or flips: the acceleration jumps, and a stiff rod's force
-                # follows within t_r; resolve that layer like a contact
-                for i in range(R):
-                    if engaged[i] and contact[i] and trel[i] >= 0.0 and grade_theta * trel[i] < h:
-                        gr_on[i] = True
-                        gr_step[i] = max(grade_theta * trel[i], GRADE_FLOOR * h)
-                        gr_next[i] = t[n1] + gr_step[i]
+            nev, s, q_now, activated, approach_ended, stuck, done = _stop(n1, F, s, activated, approach_ended,
+                                                                          ever_contact, cfg, nodes, rp, ri,
+                                                                          ev_t, ev_kind, ev_rod, nev)
+            if done:
+                status = ST_CAPTURE
         elif stuck and ever_contact:
             # a rod engaged while the block rests before any contact: it stays (|F| = 0 <= mu)
             nev = _record(ev_t, ev_kind, ev_rod, nev, t[n1], EV_CAPTURE, -1)
@@ -899,7 +1048,7 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             a[n1] = 0.0 if stuck else -(F + q_now)
         any_contact = False
         for i in range(R):
-            any_contact = any_contact or contact[i]
+            any_contact = any_contact or ri[i, RI_CONTACT] != 0
         if done:
             phase[n1] = PH_CAPTURE
             n = n1
@@ -912,41 +1061,59 @@ def run_pt2(h, t_end, alpha, tau_x, tau_f, eps, gap, engage_time, kind, ka, rga,
             break
         phase[n1] = phase_code(any_contact, approach_ended)
         for i in range(R):
-            rp[i, 13] = f[i, n1]
-            rp[i, 14] = 1.0 if contact[i] else 0.0
-        # -- fast memory: fold intervals older than h into the exponential modes -----------------------
+            rp[i, RP_F] = f[i, n1]
+            rp[i, RP_CONTACT] = 1.0 if ri[i, RI_CONTACT] != 0 else 0.0
+        # -- fast memory: fold intervals older than h into the exponential modes -------------------------
         if use_soe:
             for i in range(R):
-                if not engaged[i] or nomem[i] or n1 - start[i] < n_direct:
+                if ri[i, RI_ENGAGED] == 0 or rp[i, RP_NOMEM] != 0.0 or n1 - ri[i, RI_START] < n_direct:
                     continue
-                while pidx[i] + 1 <= n1 and t[n1] - t[pidx[i] + 1] >= h * (1.0 - 1e-9):
-                    p = pidx[i]
+                while ri[i, RI_PIDX] + 1 <= n1 and t[n1] - t[ri[i, RI_PIDX] + 1] >= h * (1.0 - 1e-9):
+                    p = ri[i, RI_PIDX]
                     dtp = t[p + 1] - t[p]
                     g0 = mR[i, p]
                     g1 = mL[i, p + 1]
                     if abs(dtp - h) <= 1e-10 * h:
-                        for l in range(Ks[i]):
+                        for l in range(ri[i, RI_K]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
                     else:
-                        for l in range(Ks[i]):
+                        for l in range(ri[i, RI_K]):
                             z = lam[i, l] * dtp
                             p0, p1 = phi_coeffs(z)
                             U[i, l] = math.exp(-z) * U[i, l] + dtp * (p0 * g0 + p1 * g1)
-                    pidx[i] = p + 1
-        # -- graded steps after a contact -----------------------------------------------------------
+                    ri[i, RI_PIDX] = p + 1
+        # -- graded steps after a contact: move each rod's graded mesh past node n1 ----------------------
         for i in range(R):
-            while ag_on[i] and ag_tc[i] + ag_T[i] * ((ag_k[i] + 1.0) / ag_M[i]) ** ag_r[i] <= t[n1] + tol_t:
-                ag_k[i] += 1
-                if ag_k[i] >= ag_M[i]:
-                    ag_on[i] = False
-            if gr_on[i] and t[n1] >= gr_next[i] - tol_t:
-                gr_step[i] *= grade_ratio
-                if gr_step[i] >= h:
-                    gr_on[i] = False
-                    rp[i, 15] = 0.0
+            while ri[i, RI_AG_ON] != 0 and (_ag_node(rp[i, RP_AG_TC], rp[i, RP_AG_T], ri[i, RI_AG_K] + 1.0,
+                                                     ri[i, RI_AG_M], rp[i, RP_AG_R]) <= t[n1] + tol_t):
+                ri[i, RI_AG_K] += 1
+                if ri[i, RI_AG_K] >= ri[i, RI_AG_M]:
+                    ri[i, RI_AG_ON] = 0
+            if ri[i, RI_GR_ON] != 0 and t[n1] >= rp[i, RP_GR_NEXT] - tol_t:
+                rp[i, RP_GR_STEP] *= cfg[CF_RATIO]
+                if rp[i, RP_GR_STEP] >= h:
+                    ri[i, RI_GR_ON] = 0
+                    rp[i, RP_UNRESOLVED] = 0.0
                 else:
-                    gr_next[i] = t[n1] + gr_step[i]
+                    rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
         n = n1
     if nev > ev_t.size:
         status = ST_EVENT_OVERFLOW
     return n, min(nev, ev_t.size), status
+
+
+SIGNATURES = {
+    "_illinois": "i8 f8 f8 f8 i8 f8 b1 f8 F1 F2 F2 I2 F3 F3 F2 I1 I2",
+    "_init_uniform": "f8 F2 I2 F3",
+    "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
+    "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
+    "_apply_hits": "i8 i8 F1 F2 F2 I2 F3 F3 I2 F1 I1 I1 i8",
+    "_stop": "i8 f8 f8 b1 b1 b1 F1 F2 F2 I2 F1 I1 I1 i8",
+    "_psi": "i8 f8 f8 f8 f8 f8 f8 f8 f8 f8 f8",
+}
+"""The argument types run_pt2 calls its helpers with (``fraccrash._jit.signature`` codes), for compiling
+them ahead of it: a wrong entry only costs a second compilation (the test suite checks there is none)."""
+CHILD_HELPERS = ["_illinois"]
+"""Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
+_illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
+OWN_HELPERS = ["_init_uniform", "_engage", "_event_at_node", "_apply_hits", "_stop", "_psi"]

@@ -75,6 +75,7 @@ import math
 
 import numpy as np
 
+from .._jit import compile_on_two_cores
 from ..errors import InputError
 from ..fractional.soe import soe_kernel
 from ..model import Model
@@ -119,46 +120,58 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rga = np.array([0.0 if nm else 1.0 / math.gamma(k) for k, nm in zip(ka, nomem)])
     trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k != K.KIND_KV) else -1.0)
                      for r, k in zip(rods, kind)])
-    use_soe = memory == "soe"
     soes = [None if nm else soe_kernel(float(k), dt * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
             for k, nm in zip(ka, nomem)]
     Kmax = max([1] + [s.size for s in soes if s is not None])
-    lam = np.zeros((R, Kmax))
-    wts = np.zeros((R, Kmax))
-    Ks = np.zeros(R, dtype=np.int64)
-    for i, s in enumerate(soes):
-        if s is not None:
-            Ks[i] = s.size
-            lam[i, : s.size] = s.lam
-            wts[i, : s.size] = s.w
+    # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
+    cfg = np.zeros(K.N_CF)
+    cfg[[K.CF_H, K.CF_T_END, K.CF_MU, K.CF_FRICTION, K.CF_USE_SOE, K.CF_N_DIRECT, K.CF_THETA, K.CF_RATIO,
+         K.CF_KV_T]] = (dt, t_end, float(model.friction.mu), FRICTION_CODES[model.friction.active],
+                        float(memory == "soe"), int(n_direct), float(grade_theta), float(grade_ratio),
+                        K.KV_GRADE_T if grade else 0.0)
+    params = {K.RP_KIND: kind, K.RP_KA: ka, K.RP_RGA: rga, K.RP_NOMEM: nomem, K.RP_TAU_X: tau_x,
+              K.RP_TAU_F: tau_f, K.RP_EPS: eps, K.RP_FY: fy, K.RP_HARD: hard, K.RP_GAP: gap, K.RP_ENGAGE: eng,
+              K.RP_TREL: trel, K.RP_ALPHA: alpha}
+    Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R
+    compile_on_two_cores(K.__name__, "run_pt2", K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
     while True:
         cap = nsteps + 2 + extra
-        nodes = np.zeros((4, cap))
-        q = np.zeros(cap)
-        f = np.zeros((R, cap))
-        fl = np.zeros((R, cap))
+        # zeros: the kernel's state starts at zero and is changed by the run, so every attempt starts afresh
+        rp = np.zeros((R, K.N_RP))
+        for col, values in params.items():
+            rp[:, col] = values
+        ri = np.zeros((R, K.N_RI), dtype=np.int64)
+        ri[:, K.RI_K] = Ks
+        ri[:, K.RI_HAS_SL] = np.isfinite(fy)
+        ri[:, K.RI_KV_FRAC] = (kind == K.KIND_KV) & ~nomem
+        soe = np.zeros((K.N_SOE, R, Kmax))
+        for i, sk in enumerate(soes):
+            if sk is not None:
+                soe[K.SOE_LAM, i, : sk.size] = sk.lam
+                soe[K.SOE_W, i, : sk.size] = sk.w
+        wk = np.zeros((K.N_WK, R))
+        wk[K.WK_BY] = np.inf
+        nodes = np.zeros((K.N_ND, cap))
+        rout = np.zeros((K.N_RO, R, cap))
         phase = np.zeros(cap, dtype=np.int8)
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
         ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
-        pl = np.zeros((R, cap))
-        last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
-                                      float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
-                                      int(n_direct), float(grade_theta), float(grade_ratio),
-                                      K.KV_GRADE_T if grade else 0.0,
-                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl)
+        last, nev, status = K.run_pt2(cfg, rp, ri, soe, np.zeros((2, R, cap)), wk, np.zeros(2 * R, dtype=np.int64),
+                                      np.zeros((K.N_CA, 3 * R + 1), dtype=np.int64), np.zeros(3 * R + 1),
+                                      nodes, rout, phase, ev_t, ev_kind, ev_rod)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
     m = last + 1
-    t, x, v, a = nodes
+    t, x, v, a, q = nodes[:, :m]
+    f, fl, pl = rout[:, :, :m]
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
-    return RawTrajectory(t=t[:m].copy(), x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(), forces=f[:, :m].copy(),
-                         forces_left=fl[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
-                         events=events, status=STATUS[status],
-                         plastic=pl[:, :m].copy() if np.any(np.isfinite(fy)) else None)
+    return RawTrajectory(t=t.copy(), x=x.copy(), v=v.copy(), a=a.copy(), forces=f.copy(), forces_left=fl.copy(),
+                         friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
+                         plastic=pl.copy() if np.any(np.isfinite(fy)) else None)
 
 
 @register_scheme
