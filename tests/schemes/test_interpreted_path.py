@@ -1,4 +1,4 @@
-"""The kernels run without the compiler (NUMBA_DISABLE_JIT=1) and give the same numbers."""
+"""The kernels run without the compiler (NUMBA_DISABLE_JIT=1) and give the same numbers (paper, gl, pt2)."""
 
 import json
 import os
@@ -16,7 +16,7 @@ SCRIPT = """
 import json, fraccrash as fc
 m = fc.load_model({path!r}).with_values({{"friction.mu": 3.3}})
 out = {{}}
-for s in ("paper", "gl"):
+for s in ("paper", "gl", "pt2"):
     r = fc.simulate(m, scheme=s, dt=2e-3, t_end=0.3)
     out[s] = {{"x": r.x.tolist(), "events": [[e.t, e.kind.value, e.rod] for e in r.events]}}
 print(json.dumps(out))
@@ -30,7 +30,7 @@ def test_interpreted_equals_compiled():
                           env=env, timeout=300, check=True)
     interpreted = json.loads(proc.stdout)
     model = fc.load_model(path).with_values({"friction.mu": 3.3})
-    for scheme in ("paper", "gl"):
+    for scheme in ("paper", "gl", "pt2"):
         r = fc.simulate(model, scheme=scheme, dt=2e-3, t_end=0.3)
         # fastmath reassociates the history sums in the compiled path: last-bit differences only
         np.testing.assert_allclose(interpreted[scheme]["x"], r.x, rtol=1e-12, atol=1e-14)

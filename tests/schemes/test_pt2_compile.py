@@ -5,8 +5,8 @@
 * the helper signatures compiled ahead of ``run_pt2`` (``_pt2_kernel.SIGNATURES``) are the ones numba
   infers inside it: compiling them adds no second entry to any helper's cache;
 * a first run with an empty cache (a fresh ``NUMBA_CACHE_DIR``) compiles the child's helpers in the child
-  only, and gives the same trajectory, bit for bit, as this process;
-* the interpreted kernel (``NUMBA_DISABLE_JIT=1``) gives the compiled numbers.
+  only, and gives the same trajectory, bit for bit, as this process (the interpreted kernel is checked
+  in test_interpreted_path.py).
 """
 
 from __future__ import annotations
@@ -92,22 +92,3 @@ def test_first_run_compiles_on_two_cores_with_the_same_numbers(tmp_path):
     r = fc.simulate(fc.load_model(path), dt=1e-3)
     assert np.array_equal(first["x"], r.x) and np.array_equal(first["f"], [list(v) for v in r.forces.values()])
 
-
-INTERPRETED = """
-import json, fraccrash as fc
-from fraccrash.model import Model
-r = fc.simulate(fc.load_model({path!r}).with_values({{"short.yield_force": 0.5}}), dt=2e-3, t_end=0.1)
-print(json.dumps({{"x": r.x.tolist(), "events": [[e.t, e.kind.value, e.rod] for e in r.events]}}))
-"""
-
-
-def test_interpreted_pt2_equals_compiled():
-    path = str(EXAMPLES / "paper-two-rod-fractional.toml")
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    proc = subprocess.run([sys.executable, "-c", INTERPRETED.format(path=path)], capture_output=True, text=True,
-                          env=env, timeout=600, check=True)
-    interpreted = json.loads(proc.stdout)
-    r = fc.simulate(fc.load_model(path).with_values({"short.yield_force": 0.5}), dt=2e-3, t_end=0.1)
-    # fastmath-free kernels, but LLVM may contract a * b + c: last-bit differences only
-    np.testing.assert_allclose(interpreted["x"], r.x, rtol=1e-12, atol=1e-14)
-    assert [ev[1:] for ev in interpreted["events"]] == [[e.kind.value, e.rod] for e in r.events]
