@@ -8,9 +8,11 @@ and the CPU time of the child (user and system); ``--repeats`` installs, medians
 average is printed with each run: on a shared machine the wall times move with it, the CPU times much
 less.
 
-``--read-only``: afterwards, the installed package is made read-only (as in a system-wide install) and
-the cold / warm pair runs once more with a fresh per-user cache directory (``XDG_CACHE_HOME``, where
-numba then stores its cache): the second run must compile nothing, and the cache files must be there.
+``--read-only``: afterwards the cold / warm pair runs once more with site-packages not writable by the
+user running it (as in a system-wide install: run as user ``nobody`` when this script runs as root, whose
+writes no file mode stops; else with the package's write bits removed), with a fresh per-user cache
+directory (``XDG_CACHE_HOME``, where numba then stores its cache): the second run must compile nothing,
+and the cache files must be in the per-user directory, none in site-packages.
 
     python benchmarks/bench_cold_start.py [--venv DIR] [--repeats 3] [--read-only]
 
@@ -66,10 +68,11 @@ def set_writable(package: Path, writable: bool) -> None:
         p.chmod(mode | stat.S_IWUSR if writable else mode & ~w)
 
 
-def pair(exe: str, out: Path, env: dict, label: str) -> tuple[float, float, float]:
+def pair(exe: str, out: Path, env: dict, label: str, prefix: tuple[str, ...] = ()) -> tuple[float, float, float]:
     """Run the cold then the warm simulate; print and return (cold wall, cold user, warm wall)."""
-    w, u, s, err = run([exe, "simulate", str(MODEL), "--out", str(out)], env=env, cwd=out.parent)
-    w2, u2, s2, err2 = run([exe, "simulate", str(MODEL), "--out", str(out)], env=env, cwd=out.parent)
+    cmd = [*prefix, exe, "simulate", str(MODEL), "--out", str(out)]
+    w, u, s, err = run(cmd, env=env, cwd=out.parent)
+    w2, u2, s2, err2 = run(cmd, env=env, cwd=out.parent)
     notice = "compiling the numerical kernels" in err
     print(f"   {label}: first simulate {w:5.2f} s wall, {u:5.2f} s user + {s:4.2f} s sys "
           f"(notice printed: {'yes' if notice else 'NO'}); second {w2:5.2f} s wall, {u2:4.2f} s user "
@@ -117,12 +120,24 @@ def main() -> None:
               f"({statistics.median(cold_u):.2f} s user), second {statistics.median(warm_w):.2f} s wall")
         if args.read_only:
             clear_cache(package)
-            set_writable(package, False)
             user_cache = tmp / "user-cache"
             (tmp / "run").mkdir()
+            user_cache.mkdir()
+            ro_env = dict(env, XDG_CACHE_HOME=str(user_cache), HOME=str(tmp / "run"))
+            if os.geteuid() == 0:
+                nobody = 65534
+                tmp.chmod(0o755)
+                for d in (tmp / "run", user_cache):
+                    os.chown(d, nobody, nobody)
+                prefix = ("setpriv", f"--reuid={nobody}", f"--regid={nobody}", "--clear-groups")
+                who = "as user nobody"
+            else:
+                set_writable(package, False)
+                prefix = ()
+                who = "package made read-only"
             try:
-                print(f"read-only site-packages ({package}), per-user cache XDG_CACHE_HOME={user_cache}")
-                pair(exe, tmp / "run" / "out", dict(env, XDG_CACHE_HOME=str(user_cache)), "read-only")
+                print(f"site-packages not writable ({who}), per-user cache XDG_CACHE_HOME={user_cache}")
+                pair(exe, tmp / "run" / "out", ro_env, "read-only", prefix)
             finally:
                 set_writable(package, True)
             in_tree = sum(1 for _ in package.rglob("*.nbi"))

@@ -97,7 +97,7 @@ def compile_helpers(module: str, plan: dict[str, str], names) -> None:
 
 
 def compile_on_two_cores(module: str, driver: str, plan: dict[str, str], child: list[str], own: list[str],
-                         timeout: float = 300.0) -> None:
+                         timeout: float = 120.0) -> None:
     """Cut the first compilation of ``module.driver`` (the cache empty) by about the time of ``child``.
 
     numba compiles in the calling process on one core, and a kernel's helpers are independent of one
@@ -115,13 +115,14 @@ def compile_on_two_cores(module: str, driver: str, plan: dict[str, str], child: 
     if not HAVE_NUMBA or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return
     target = getattr(importlib.import_module(module), driver)
-    if not isinstance(target, _Dispatcher) or target.signatures or is_cached(target) or (os.cpu_count() or 1) < 2:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if not isinstance(target, _Dispatcher) or target.signatures or is_cached(target) or cores < 2:
         return
     code = f"from fraccrash._jit import compile_helpers; compile_helpers({module!r}, {plan!r}, {child!r})"
     try:
         proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-    except OSError:  # pragma: no cover - no process can be started here: compile everything in this one
+    except (OSError, ValueError):  # pragma: no cover - no process can be started: compile everything here
         return
     try:
         compile_helpers(module, plan, own)

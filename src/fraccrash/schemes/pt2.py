@@ -96,6 +96,10 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     ``soe_tol``: relative kernel tolerance of the fast memory; ``n_direct``: nodes of a rod's
     history summed directly before its memory is compressed; ``grade``: graded steps after contacts
     of stiff rods, from ``grade_theta`` t_r with ratio ``grade_ratio``.
+
+    The first call in a process whose numba cache holds no compiled kernel compiles it, part of it in a
+    short-lived child process on a second core (``fraccrash._jit.compile_on_two_cores``); later calls and
+    processes load it from the cache.
     """
     if memory not in MEMORY_MODES:
         raise InputError("memory", f"must be one of {', '.join(MEMORY_MODES)}, got {memory!r}")
