@@ -96,27 +96,26 @@ def compile_helpers(module: str, plan: dict[str, str], names) -> None:
         getattr(mod, name).compile(signature(plan[name]))
 
 
-def compile_on_two_cores(module: str, driver: str, plan: dict[str, str], child: list[str], own: list[str],
+def compile_on_two_cores(driver, module: str, plan: dict[str, str], child: list[str], own: list[str],
                          timeout: float = 120.0) -> None:
-    """Cut the first compilation of ``module.driver`` (the cache empty) by about the time of ``child``.
+    """Cut the first compilation of the kernel ``driver`` (the cache empty) by about the time of ``child``.
 
     numba compiles in the calling process on one core, and a kernel's helpers are independent of one
-    another: a child process compiles the helpers ``child`` (they land in numba's cache) while this one
-    compiles ``own``; the driver, compiled next, then loads the child's helpers from the cache instead
-    of compiling them. Does nothing when numba is missing or disabled, on one core, or when the driver is
-    compiled or cached already. Nothing global changes: the child gets this process's environment, and if
-    it fails this process simply compiles what is missing itself.
+    another: a child process compiles the helpers ``child`` of ``module`` (they land in numba's cache)
+    while this one compiles ``own``; the driver, compiled next, then loads the child's helpers from the
+    cache instead of compiling them. Does nothing when numba is missing or disabled, on one core, or when
+    the driver is compiled or cached already (the first check costs a few hundred nanoseconds). Nothing
+    global changes: the child gets this process's environment, and if it fails this process simply
+    compiles what is missing itself.
     """
-    import importlib
+    if not HAVE_NUMBA or not isinstance(driver, _Dispatcher) or driver.overloads:
+        return
     import os
     import subprocess
     import sys
 
-    if not HAVE_NUMBA or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
-        return
-    target = getattr(importlib.import_module(module), driver)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    if not isinstance(target, _Dispatcher) or target.signatures or is_cached(target) or cores < 2:
+    if is_cached(driver) or cores < 2:
         return
     code = f"from fraccrash._jit import compile_helpers; compile_helpers({module!r}, {plan!r}, {child!r})"
     try:

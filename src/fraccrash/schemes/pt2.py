@@ -128,24 +128,23 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
             for k, nm in zip(ka, nomem)]
     Kmax = max([1] + [s.size for s in soes if s is not None])
     # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
-    cfg = np.zeros(K.N_CF)
-    cfg[[K.CF_H, K.CF_T_END, K.CF_MU, K.CF_FRICTION, K.CF_USE_SOE, K.CF_N_DIRECT, K.CF_THETA, K.CF_RATIO,
-         K.CF_KV_T]] = (dt, t_end, float(model.friction.mu), FRICTION_CODES[model.friction.active],
-                        float(memory == "soe"), int(n_direct), float(grade_theta), float(grade_ratio),
-                        K.KV_GRADE_T if grade else 0.0)
-    params = {K.RP_KIND: kind, K.RP_KA: ka, K.RP_RGA: rga, K.RP_NOMEM: nomem, K.RP_TAU_X: tau_x,
-              K.RP_TAU_F: tau_f, K.RP_EPS: eps, K.RP_FY: fy, K.RP_HARD: hard, K.RP_GAP: gap, K.RP_ENGAGE: eng,
-              K.RP_TREL: trel, K.RP_ALPHA: alpha}
+    settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
+                K.CF_FRICTION: FRICTION_CODES[model.friction.active], K.CF_USE_SOE: float(memory == "soe"),
+                K.CF_N_DIRECT: int(n_direct), K.CF_THETA: float(grade_theta), K.CF_RATIO: float(grade_ratio),
+                K.CF_KV_T: K.KV_GRADE_T if grade else 0.0}
+    cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
+    columns = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
+               K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
+    params = np.array([kind, ka, rga, nomem, tau_x, tau_f, eps, fy, hard, gap, eng, trel, alpha], dtype=np.float64).T
     Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R
-    compile_on_two_cores(K.__name__, "run_pt2", K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
+    compile_on_two_cores(K.run_pt2, K.__name__, K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
     while True:
         cap = nsteps + 2 + extra
         # zeros: the kernel's state starts at zero and is changed by the run, so every attempt starts afresh
         rp = np.zeros((R, K.N_RP))
-        for col, values in params.items():
-            rp[:, col] = values
+        rp[:, columns] = params
         ri = np.zeros((R, K.N_RI), dtype=np.int64)
         ri[:, K.RI_K] = Ks
         ri[:, K.RI_HAS_SL] = np.isfinite(fy)
