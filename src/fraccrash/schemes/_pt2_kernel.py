@@ -1104,6 +1104,8 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
 
 SIGNATURES = {
     "_illinois": "i8 f8 f8 f8 i8 f8 b1 f8 F1 F2 F2 I2 F3 F3 F2 I1 I2",
+    "_zener1_step": "f8 f8 f8 f8 f8 f8 f8 b1",
+    "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3",
     "_init_uniform": "f8 F2 I2 F3",
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
     "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
@@ -1116,4 +1118,7 @@ them ahead of it: a wrong entry only costs a second compilation (the test suite 
 CHILD_HELPERS = ["_illinois"]
 """Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
 _illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
-OWN_HELPERS = ["_init_uniform", "_engage", "_event_at_node", "_apply_hits", "_stop", "_psi"]
+OWN_HELPERS = ["_zener1_step", "_history", "_init_uniform", "_engage", "_event_at_node", "_apply_hits", "_stop",
+               "_psi"]
+"""Compiled first here: _trial's two callees, which the child then finds in the cache (it needs them only
+after starting up and typing part of _trial; if it gets there first it compiles them itself)."""
