@@ -74,7 +74,7 @@ def test_one_line_when_kernels_compile(capsys):
 
     assert after(1) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "compiling" in ln]
-    assert lines == ["fraccrash: compiling the numerical kernels, first run only (10-20 s)..."]
+    assert lines == ["fraccrash: compiling the numerical kernels, first run only (about 10 s)..."]
 
 
 def test_compare_models_candidates_are_the_library_s():

@@ -277,7 +277,7 @@ def announce_compilation(stream=None) -> None:
             global _ANNOUNCED
             if not _ANNOUNCED:
                 _ANNOUNCED = True
-                print("fraccrash: compiling the numerical kernels, first run only (10-20 s)...",
+                print("fraccrash: compiling the numerical kernels, first run only (about 10 s)...",
                       file=stream or sys.stderr, flush=True)
 
         def on_end(self, ev) -> None:
