@@ -85,7 +85,8 @@ def test_first_run_compiles_on_two_cores_with_the_same_numbers(tmp_path):
                           env=env, timeout=600, check=True)
     first = json.loads(proc.stdout)
     assert "run_pt2" in first["compiled"]
-    if len(os.sched_getaffinity(0)) >= 2 if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1) >= 2:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if cores >= 2:
         # compiled by the child (found in the cache by this process), not here
         assert "_illinois" not in first["compiled"] and "_trial" not in first["compiled"], first["compiled"]
         assert any(p.name.startswith("_pt2_kernel._illinois") for p in (tmp_path / "cache").rglob("*.nbi"))
