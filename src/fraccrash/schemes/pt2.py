@@ -75,6 +75,7 @@ import math
 
 import numpy as np
 
+from .._jit import compile_on_two_cores
 from ..errors import InputError
 from ..fractional.soe import soe_kernel
 from ..model import Model
@@ -95,6 +96,10 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     ``soe_tol``: relative kernel tolerance of the fast memory; ``n_direct``: nodes of a rod's
     history summed directly before its memory is compressed; ``grade``: graded steps after contacts
     of stiff rods, from ``grade_theta`` t_r with ratio ``grade_ratio``.
+
+    The first call in a process whose numba cache holds no compiled kernel compiles it, part of it in a
+    short-lived child process on a second core (``fraccrash._jit.compile_on_two_cores``); later calls and
+    processes load it from the cache.
     """
     if memory not in MEMORY_MODES:
         raise InputError("memory", f"must be one of {', '.join(MEMORY_MODES)}, got {memory!r}")
@@ -119,46 +124,57 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rga = np.array([0.0 if nm else 1.0 / math.gamma(k) for k, nm in zip(ka, nomem)])
     trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k != K.KIND_KV) else -1.0)
                      for r, k in zip(rods, kind)])
-    use_soe = memory == "soe"
     soes = [None if nm else soe_kernel(float(k), dt * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
             for k, nm in zip(ka, nomem)]
     Kmax = max([1] + [s.size for s in soes if s is not None])
-    lam = np.zeros((R, Kmax))
-    wts = np.zeros((R, Kmax))
-    Ks = np.zeros(R, dtype=np.int64)
-    for i, s in enumerate(soes):
-        if s is not None:
-            Ks[i] = s.size
-            lam[i, : s.size] = s.lam
-            wts[i, : s.size] = s.w
+    # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
+    settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
+                K.CF_FRICTION: FRICTION_CODES[model.friction.active], K.CF_USE_SOE: float(memory == "soe"),
+                K.CF_N_DIRECT: int(n_direct), K.CF_THETA: float(grade_theta), K.CF_RATIO: float(grade_ratio),
+                K.CF_KV_T: K.KV_GRADE_T if grade else 0.0}
+    cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
+    columns = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
+               K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
+    params = np.array([kind, ka, rga, nomem, tau_x, tau_f, eps, fy, hard, gap, eng, trel, alpha], dtype=np.float64).T
+    Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R
+    compile_on_two_cores(K.run_pt2, K.__name__, K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
     while True:
         cap = nsteps + 2 + extra
-        nodes = np.zeros((4, cap))
-        q = np.zeros(cap)
-        f = np.zeros((R, cap))
-        fl = np.zeros((R, cap))
+        # zeros: the kernel's state starts at zero and is changed by the run, so every attempt starts afresh
+        rp = np.zeros((R, K.N_RP))
+        rp[:, columns] = params
+        ri = np.zeros((R, K.N_RI), dtype=np.int64)
+        ri[:, K.RI_K] = Ks
+        ri[:, K.RI_HAS_SL] = np.isfinite(fy)
+        ri[:, K.RI_KV_FRAC] = (kind == K.KIND_KV) & ~nomem
+        soe = np.zeros((K.N_SOE, R, Kmax))
+        for i, sk in enumerate(soes):
+            if sk is not None:
+                soe[K.SOE_LAM, i, : sk.size] = sk.lam
+                soe[K.SOE_W, i, : sk.size] = sk.w
+        wk = np.zeros((K.N_WK, R))
+        wk[K.WK_BY] = np.inf
+        nodes = np.zeros((K.N_ND, cap))
+        rout = np.zeros((K.N_RO, R, cap))
         phase = np.zeros(cap, dtype=np.int8)
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
         ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
-        pl = np.zeros((R, cap))
-        last, nev, status = K.run_pt2(dt, t_end, alpha, tau_x, tau_f, eps, gap, eng, kind, ka, rga, nomem, trel,
-                                      float(model.friction.mu), FRICTION_CODES[model.friction.active], use_soe,
-                                      int(n_direct), float(grade_theta), float(grade_ratio),
-                                      K.KV_GRADE_T if grade else 0.0,
-                                      lam, wts, Ks, nodes, f, fl, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl)
+        last, nev, status = K.run_pt2(cfg, rp, ri, soe, np.zeros((2, R, cap)), wk, np.zeros(2 * R, dtype=np.int64),
+                                      np.zeros((K.N_CA, 3 * R + 1), dtype=np.int64), np.zeros(3 * R + 1),
+                                      nodes, rout, phase, ev_t, ev_kind, ev_rod)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
     m = last + 1
-    t, x, v, a = nodes
+    t, x, v, a, q = nodes[:, :m]
+    f, fl, pl = rout[:, :, :m]
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
-    return RawTrajectory(t=t[:m].copy(), x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(), forces=f[:, :m].copy(),
-                         forces_left=fl[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
-                         events=events, status=STATUS[status],
-                         plastic=pl[:, :m].copy() if np.any(np.isfinite(fy)) else None)
+    return RawTrajectory(t=t.copy(), x=x.copy(), v=v.copy(), a=a.copy(), forces=f.copy(), forces_left=fl.copy(),
+                         friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
+                         plastic=pl.copy() if np.any(np.isfinite(fy)) else None)
 
 
 @register_scheme
