@@ -507,16 +507,10 @@ def _grade_layer(i, n1, tn, h, theta, unresolved, rp, ri):
     if not (trel >= 0.0 and theta * trel < h):
         return
     ri[i, RI_GR_ON] = 1
-    rp[i, RP_GR_STEP] = max(theta * min(trel, h), GRADE_FLOOR * h)
+    rp[i, RP_GR_STEP] = max(theta * trel, GRADE_FLOOR * h)
     rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
     if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:
         rp[i, RP_UNRESOLVED] = n1 + 1.0
-
-
-@njit(inline="always")
-def _grade_ratio(ratio, h, trel):
-    """Ratio of successive graded steps (see _grade_layer)."""
-    return 1.0 + (ratio - 1.0) * min(1.0, h / trel)
 
 
 @njit(inline="always")
@@ -1096,7 +1090,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 if ri[i, RI_AG_K] >= ri[i, RI_AG_M]:
                     ri[i, RI_AG_ON] = 0
             if ri[i, RI_GR_ON] != 0 and t[n1] >= rp[i, RP_GR_NEXT] - tol_t:
-                rp[i, RP_GR_STEP] *= _grade_ratio(cfg[CF_RATIO], h, rp[i, RP_TREL])
+                rp[i, RP_GR_STEP] *= cfg[CF_RATIO]
                 if rp[i, RP_GR_STEP] >= h:
                     ri[i, RI_GR_ON] = 0
                     rp[i, RP_UNRESOLVED] = 0.0
