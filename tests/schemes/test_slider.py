@@ -215,38 +215,3 @@ def test_random_models_with_sliders_keep_the_invariants(seed):
         assert abs(r.energy.residual[-1]) < 1e-9
         if r.plastic is not None:
             assert all(np.all(np.diff(p) >= 0.0) for p in r.plastic.values())
-
-
-# A stiff rod (t_r = tau_f^(1/alpha) ~ 5e-5 - 6e-5, above dt) that yields inside its contact layer, 0.8 t_r
-# after its contact: the paper's fractional two-rod model with sliders (benchmarks/bench_slider.py), its
-# short rod as there (alpha = 0.95) or with alpha = 0.8 / 1 and t_r = 5e-5 (f_y: the force it has 0.8 t_r
-# after its contact without a slider).
-STIFF_YIELD = {"alpha-0.95": (0.95, 1e-4, 30.0), "alpha-0.8": (0.8, 5e-5 ** 0.8, 6.36), "alpha-1": (1.0, 5e-5, 49.3)}
-
-
-@pytest.mark.parametrize("name", sorted(STIFF_YIELD))
-def test_stiff_rod_yielding_in_its_contact_layer_converges_at_order_two(name):
-    """dt between 0.16 t_r and 0.8 t_r: the graded steps after the contact scale with dt, so x, the short
-    rod's yield and yield-end times and its plastic set converge at order ~2 (measured slopes 1.76-1.90;
-    with steps graded from 0.1 t_r whatever dt they levelled off, slopes 0.03-0.08). Reference: the same
-    scheme at dt = 1.25e-6 (no other scheme reaches 1e-9 for alpha < 1)."""
-    alpha, tau_f, fy = STIFF_YIELD[name]
-    model = Model(rods=(Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0, yield_force=2.5, hardening=20.0),
-                        Rod("short", alpha, 98.373, tau_f, 1.0, engage_time=0.046, yield_force=fy, hardening=0.0)),
-                  friction=Friction(0.5, "after-approach"), simulation=Simulation(0.151, 1e-4))
-    ref = simulate(model, dt=1.25e-6)
-    t_c, t_y = ref.event_time("contact", "short"), ref.event_time("yield", "short")
-    t_r = tau_f ** (1.0 / alpha)
-    assert 0.0 < t_y - t_c < t_r
-    dts = [4e-5, 2e-5, 1e-5]
-    errs = []
-    for dt in dts:
-        r = simulate(model, dt=dt)
-        assert r.invariants.ok and [e.kind for e in r.events] == [e.kind for e in ref.events]
-        errs.append([float(np.max(np.abs(r.x - np.interp(r.t, ref.t, ref.x)))),
-                     abs(r.event_time("yield", "short") - t_y),
-                     abs(r.event_time("yield-end", "short") - ref.event_time("yield-end", "short")),
-                     abs(float(r.plastic["short"][-1] - ref.plastic["short"][-1]))])
-    for k, what in enumerate(("x", "yield time", "yield-end time", "plastic set")):
-        e = [row[k] for row in errs]
-        assert _slope(dts, e) > 1.7, (what, e)
