@@ -45,7 +45,6 @@ KIND_KV = 1
 KIND_ZENER1 = 2
 
 GRADE_FLOOR = 1e-9
-GRADE_T = 0.01
 RHO_TRAP = 1e3
 BE_MAX = 1e-3
 KV_GRADE_T = 0.01
@@ -505,21 +504,13 @@ def _grade_layer(i, n1, tn, h, theta, unresolved, rp, ri):
     ``unresolved`` (a contact or re-contact) a Zener rod whose layer no step resolves starts with an
     L-stable step (RP_UNRESOLVED, see _history)."""
     trel = rp[i, RP_TREL]
-    if not (trel >= 0.0 and (theta * trel < h or trel < GRADE_T)):
+    if not (trel >= 0.0 and theta * trel < h):
         return
     ri[i, RI_GR_ON] = 1
-    rp[i, RP_GR_STEP] = max(theta * (min(trel, h) if trel < GRADE_T else trel), GRADE_FLOOR * h)
+    rp[i, RP_GR_STEP] = max(theta * trel, GRADE_FLOOR * h)
     rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
     if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:
         rp[i, RP_UNRESOLVED] = n1 + 1.0
-
-
-@njit(inline="always")
-def _grade_ratio(ratio, h, trel):
-    """Ratio of successive graded steps (see _grade_layer)."""
-    if trel < GRADE_T:
-        return 1.0 + (ratio - 1.0) * min(1.0, h / trel)
-    return ratio
 
 
 @njit(inline="always")
@@ -1099,7 +1090,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 if ri[i, RI_AG_K] >= ri[i, RI_AG_M]:
                     ri[i, RI_AG_ON] = 0
             if ri[i, RI_GR_ON] != 0 and t[n1] >= rp[i, RP_GR_NEXT] - tol_t:
-                rp[i, RP_GR_STEP] *= _grade_ratio(cfg[CF_RATIO], h, rp[i, RP_TREL])
+                rp[i, RP_GR_STEP] *= cfg[CF_RATIO]
                 if rp[i, RP_GR_STEP] >= h:
                     ri[i, RI_GR_ON] = 0
                     rp[i, RP_UNRESOLVED] = 0.0
