@@ -5,7 +5,8 @@ Writes docs/figures/permanent-crush-*.png, the fits' numbers to docs/figures/per
 prints the tables the page quotes: the NHTSA 7504 comparison with sliders (standard and fractional Zener
 rods), with the predicted permanent crush beside the measured static crush of test.meta, and the global fits
 of the paper's data with and without sliders (standard and fractional Zener rods). The staged fits of the
-paper's data are computed by ``fraccrash reproduce`` (its report's model comparison), not here.
+paper's data are computed by ``fraccrash reproduce`` (its report's model comparison), not here; and the
+errors of the known limit (a stiff rod yielding inside its contact layer, ``stiff_layer_limit``).
 About 3 minutes on one core.
 """
 
@@ -236,7 +237,49 @@ def paper_global() -> list[dict]:
     return rows
 
 
+def stiff_layer_limit() -> list[dict]:
+    """The known limit of pt2 with sliders: the paper's fractional two-rod model with sliders (the model of
+    benchmarks/bench_slider.py; the short rod's t_r = tau_f^(1/alpha) ~ 6.2e-5 yields ~5e-5 after its
+    contact, inside its graded layer). Max error in x on the run's grid, in the short rod's yield time and in
+    its final plastic set, against the same scheme at dt = 1.25e-6 (grade_theta = 0.1, where no step is graded
+    since 0.1 t_r > dt); the same model without sliders beside it; and the error in x with a finer first graded
+    step (grade_theta = 0.03, 0.01)."""
+    import dataclasses
+
+    from fraccrash.model import Friction
+    from fraccrash.schemes.pt2 import PT2Scheme
+
+    plain = Model(rods=(Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0),
+                        Rod("short", 0.95, 98.373, 1e-4, 1.0, engage_time=0.046)),
+                  friction=Friction(0.5, "after-approach"), simulation=Simulation(0.151, 1e-4))
+    long, short = plain.rods
+    sliders = dataclasses.replace(plain, rods=(dataclasses.replace(long, yield_force=2.5, hardening=20.0),
+                                               dataclasses.replace(short, yield_force=30.0, hardening=0.0)))
+
+    def err(r, ref):
+        return float(np.max(np.abs(r.x - np.interp(r.t, ref.t, ref.x))))
+
+    ref, ref0 = simulate(sliders, dt=1.25e-6), simulate(plain, dt=1.25e-6)
+    t_y = ref.event_time("yield", "short")
+    print(f"short rod: t_r = {short.tau_f ** (1 / short.alpha):.3g}, yields {t_y - 0.046:.3g} after its contact")
+    print("| dt | error in x | yield time (short) | plastic set (short) | error in x, no sliders "
+          "| error in x, grade_theta = 0.03 | 0.01 |")
+    print("|---|---|---|---|---|---|---|")
+    rows = []
+    for dt in (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5):
+        r = simulate(sliders, dt=dt)
+        row = {"dt": dt, "x": err(r, ref), "t_yield": abs(r.event_time("yield", "short") - t_y),
+               "p": abs(float(r.plastic["short"][-1]) - float(ref.plastic["short"][-1])),
+               "x_plain": err(simulate(plain, dt=dt), ref0),
+               **{f"x_theta_{th}": err(simulate(sliders, dt=dt, scheme=PT2Scheme(grade_theta=th)), ref)
+                  for th in (0.03, 0.01)}}
+        rows.append(row)
+        print(f"| {dt:g} | " + " | ".join(f"{v:.3g}" for k, v in row.items() if k != "dt") + " |")
+    return rows
+
+
 if __name__ == "__main__":
+    stiff_layer_limit()
     figure_law()
     gl_verification()
     nhtsa()
