@@ -11,8 +11,12 @@ import json
 import pytest
 
 from fraccrash.cli import main
-from fraccrash.reproduce import _figures, report_markdown, reproduce, two_rod_model
+from fraccrash.progress import Progress
+from fraccrash.paper import report_markdown, reproduce, two_rod_model
+from fraccrash.paper.report import _figures
 from paper_data import PAPER_F_T, PAPER_SEPARATION, PAPER_T2, PAPER_V_T
+
+pytestmark = pytest.mark.slow  # one reproduction (~15 s) and a two-worker one (~40 s)
 
 IDS = ["one-rod-fractional", "phase1-fractional", "phase1-classical", "two-rod-fractional", "two-rod-classical"]
 
@@ -45,7 +49,7 @@ def test_every_refit_is_at_least_as_good_as_the_paper(rep):
 
 def test_staged_fits_take_the_longer_rod_from_phase_1(rep):
     for case, stage1 in (("two-rod-fractional", "phase1-fractional"), ("two-rod-classical", "phase1-classical")):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         for name, v in rep.fits[stage1].params.items():
             assert c["refit"]["params"][name] == v
         assert c["refit"]["params"]["short.engage_time"] == 0.046 and c["refit"]["params"]["long.eps"] == 1.0
@@ -67,22 +71,26 @@ def test_comparison_nests_laws_and_protocols(rep):
     best_one = min(r["sse"] for r in rep.comparison if r["rods"] == 1)
     assert best_one > 5 * worst_two
     plausible = [r for r in rep.comparison if "mu <= 1" in r["fit"]]
-    assert len(plausible) == 4 and all(r["mu"] <= 1.0 for r in plausible)
+    assert len(plausible) == 5 and all(r["mu"] <= 1.0 for r in plausible)
 
 
-def test_slider_rows_of_issue_11(rep):
-    """The classical stage 2 with and without sliders at mu free / <= 1 / = 0: the rows exist, respect their
-    friction, and a slider row reports the permanent crush of its front rod (>= 0)."""
+@pytest.mark.parametrize("law,k_mu0", [("standard Zener", 4), ("fractional Zener", 6)])
+def test_slider_rows_of_issue_11(rep, law, k_mu0):
+    """The classical and the fractional stage 2 with and without sliders at mu free / <= 1 / = 0: the rows
+    exist, respect their friction, and a slider row reports the permanent crush of its front rod (>= 0)."""
     rows = {(r["fit"], r["sliders"]): r for r in rep.comparison if r["rods"] == 2
-            and r["model"].startswith("standard Zener") and r["fit"].startswith("staged refit")}
+            and r["model"].startswith(law) and r["fit"].startswith("staged refit")}
     for cond in ("mu <= 1", "mu = 0"):
         assert (f"staged refit, {cond}", False) in rows
     for cond in ("mu free", "mu <= 1", "mu = 0"):
         r = rows[(f"staged refit, {cond}", True)]
         assert r["permanent_crush"] >= 0.0
         assert (r["mu"] <= 1.0) if cond == "mu <= 1" else (r["mu"] == 0.0 if cond == "mu = 0" else True)
-    assert rows[("staged refit, mu = 0", False)]["mu"] == 0.0 and rows[("staged refit, mu = 0", False)]["k"] == 4
-    assert "Rods that yield" in report_markdown(rep)
+        plain = rows[("staged refit" if cond == "mu free" else f"staged refit, {cond}", False)]
+        assert r["k"] == plain["k"] + 2   # the two yield forces
+    assert rows[("staged refit, mu = 0", False)]["mu"] == 0.0 and rows[("staged refit, mu = 0", False)]["k"] == k_mu0
+    report = report_markdown(rep)
+    assert "Rods that yield" in report and "Fractional staged protocol" in report
 
 
 def test_the_papers_figures_with_its_algorithm():
@@ -97,7 +105,7 @@ def test_the_papers_figures_with_its_algorithm():
 
 def test_about_one_percent_is_rmse_over_the_mean(rep):
     for case in ("two-rod-fractional", "two-rod-classical"):
-        c = next(c for c in rep.cases if c["id"] == case)
+        c = rep.case(case)
         assert 0.005 < c["paper"]["nrmse_mean"] < 0.02
         assert c["paper"]["nrmse"] > 0.04   # by the data's range it is several times larger
 
@@ -123,7 +131,7 @@ def test_cli_writes_everything_and_shows_progress(rep, tmp_path, monkeypatch, ca
 
     def fake(**kw):
         assert kw["scheme"] == "pt2"
-        kw["progress"](1, 1, "done")
+        kw["progress"](Progress(1, 1, note="done"))
         return rep
     monkeypatch.setattr(cli, "reproduce", fake)
     out = tmp_path / "out"

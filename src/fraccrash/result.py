@@ -2,14 +2,61 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import MappingProxyType
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 
 from .events import PHASES, Event, EventKind, Script
 from .units import SIUnits
+
+
+class Status(enum.StrEnum):
+    """Why a run stopped, as scipy's status codes or diffrax's ``RESULTS``: each member's value is its
+    message (and it compares equal to it: ``result.status == "reached t_end"``)."""
+
+    T_END = "reached t_end"
+    """The run reached its final time before the impact ended (script ``unfinished``)."""
+    CAPTURE = "impact ended: capture"
+    """The block came to rest against the wall with ``|sum f| <= mu``."""
+    SEPARATION = "impact ended: separation"
+    """Every rod left the wall after the approach."""
+    EVENT_OVERFLOW = "event buffer overflow"
+    """More events than the scheme's buffer holds: the run was cut short."""
+
+    @property
+    def message(self) -> str:
+        """The sentence."""
+        return self.value
+
+    @property
+    def success(self) -> bool:
+        """True unless the scheme gave up (an event overflow)."""
+        return self is not Status.EVENT_OVERFLOW
+
+
+class MaxCrush(NamedTuple):
+    """The maximum displacement of the block and when it is reached."""
+
+    t: float
+    """Time (dimensionless)."""
+    x: float
+    """Displacement (dimensionless)."""
+
+
+class FinalState(NamedTuple):
+    """The block at the last step of a run."""
+
+    t: float
+    """Time (dimensionless)."""
+    x: float
+    """Displacement (dimensionless)."""
+    v: float
+    """Velocity (dimensionless)."""
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -59,7 +106,7 @@ class EnergyAccount:
     residual: np.ndarray
     """KE(0) - KE - sum W_i - W_q."""
     plastic: Mapping[str, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
-    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule; issue 11): the part of
+    """Plastic work of each rod with a slider, integral of f_i dp_i (trapezoidal rule): the part of
     W_i dissipated in its slider (W_i = int f_i dy_ve + int f_i dp_i, so the balance above still closes)."""
 
     @property
@@ -105,18 +152,18 @@ class Check:
 
 @dataclass(frozen=True)
 class Invariants:
-    """The physics a run must respect, checked on every result (issue 9).
+    """The physics a run must respect, checked on every result.
 
     * ``negative_force``: -min f_i / max f_i over every rod and node (rods only push);
-    * ``force_while_separated``: max |f_i| / max f_i at nodes where rod i is not in contact (before its
+    * ``force_while_separated``: ``max |f_i| / max f_i`` at nodes where rod i is not in contact (before its
       contact, between a separation and the next re-contact);
     * ``friction_along_motion``: -sum of min(0, q_n (x_{n+1} - x_n)) / KE(0) (friction never pushes the
       block along its motion; it is constant on each step, see :func:`friction_work`);
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
-    * ``capture_outside_friction_cone``: (|F| - mu) / max(mu, 1) at a capture (a capture needs |F| <= mu);
-    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (issue 11: the
+    * ``capture_outside_friction_cone``: ``(|F| - mu) / max(mu, 1)`` at a capture (a capture needs ``|F| <= mu``);
+    * ``plastic_set_decreasing``: -min(p_{n+1} - p_n) / max p over the rods with a slider (the
       plastic set never decreases; 0 without sliders).
     """
 
@@ -212,8 +259,8 @@ class SimulationResult:
     """Every event, in time order."""
     script: Script
     """How the impact ended."""
-    status: str
-    """Why the integration stopped (a sentence)."""
+    status: Status
+    """Why the integration stopped (:class:`Status`; :attr:`message` adds any invariant violation)."""
     units: SIUnits | None = None
     """SI scales, when the model had them."""
     forces_left: Mapping[str, np.ndarray] | None = None
@@ -223,11 +270,7 @@ class SimulationResult:
     energy_tolerance: float = 1e-9
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     plastic: Mapping[str, np.ndarray] | None = None
-    """Plastic set p of each rod by rod name (issue 11: y = y_ve + p, p never decreases); None: no slider."""
-    energy: EnergyAccount = field(init=False)
-    """Energy account over time."""
-    invariants: Invariants = field(init=False)
-    """The physics invariants checked on this run; a violation is also stated in ``status``."""
+    """Plastic set p of each rod by rod name (y = y_ve + p, p never decreases); None: no slider."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -235,6 +278,14 @@ class SimulationResult:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "forces", MappingProxyType({k: _frozen(v) for k, v in self.forces.items()}))
         object.__setattr__(self, "events", tuple(self.events))
+        object.__setattr__(self, "status", Status(self.status))
+        if self.plastic is not None:
+            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
+
+    # -- computed when first asked for (a fit reads none of them) ----------------------------------------
+    @cached_property
+    def energy(self) -> EnergyAccount:
+        """Energy account over time (computed on first access, then kept)."""
         ke = 0.5 * self.v**2
         ke0 = 0.5  # v(0) = 1 exactly (eq. 9)
         left = self.forces_left or {}
@@ -242,38 +293,46 @@ class SimulationResult:
         wq = friction_work(self.friction, self.x)
         wp = {}
         if self.plastic is not None:
-            object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
             wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}
         residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
-        object.__setattr__(self, "energy", EnergyAccount(
-            kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
-            friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp)))
-        inv = check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
-                               self.energy_tolerance, self.plastic)
-        object.__setattr__(self, "invariants", inv)
-        if not inv.ok and "invariant violated" not in self.status:
-            object.__setattr__(self, "status", f"{self.status}; invariant violated: " + "; ".join(inv.violations))
+        return EnergyAccount(kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
+                             friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp))
+
+    @cached_property
+    def invariants(self) -> Invariants:
+        """The physics invariants of this run (checked on first access, then kept); a violation is also
+        stated in :attr:`message` and in :meth:`summary`."""
+        return check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
+                                self.energy_tolerance, self.plastic)
+
+    @property
+    def message(self) -> str:
+        """Why the run stopped, with every violated invariant appended (``...; invariant violated: ...``)."""
+        inv = self.invariants
+        if inv.ok:
+            return self.status.message
+        return f"{self.status.message}; invariant violated: " + "; ".join(inv.violations)
 
     # -- derived figures ------------------------------------------------------------------------------
     @property
-    def max_crush(self) -> tuple[float, float]:
-        """(time, x) of the maximum displacement."""
+    def max_crush(self) -> MaxCrush:
+        """The maximum displacement ``x`` and its time ``t`` (a named pair: ``t, x = result.max_crush``)."""
         i = int(np.argmax(self.x))
-        return float(self.t[i]), float(self.x[i])
+        return MaxCrush(float(self.t[i]), float(self.x[i]))
 
     @property
     def permanent_crush(self) -> tuple[str | None, float]:
         """(rod, p) for the front rod, the first one to touch the wall: its final plastic set is the
-        permanent crush a tape measure finds after the test (issue 11); p = 0 without a slider."""
+        permanent crush a tape measure finds after the test; p = 0 without a slider."""
         first = next((e.rod for e in self.events if e.kind is EventKind.CONTACT), None)
         if first is None or self.plastic is None:
             return first, 0.0
         return first, float(self.plastic[first][-1])
 
     @property
-    def final(self) -> tuple[float, float, float]:
-        """(t, x, v) at the last step."""
-        return float(self.t[-1]), float(self.x[-1]), float(self.v[-1])
+    def final(self) -> FinalState:
+        """The block at the last step: ``t``, ``x``, ``v`` (a named triple)."""
+        return FinalState(float(self.t[-1]), float(self.x[-1]), float(self.v[-1]))
 
     @property
     def forces_final(self) -> dict[str, float]:
@@ -293,7 +352,7 @@ class SimulationResult:
         """The content of summary.json."""
         tm, xm = self.max_crush
         tf, xf, vf = self.final
-        out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.status,
+        out = {"scheme": self.scheme, "dt": self.dt, "script": self.script.value, "status": self.message,
                "events": [e.as_dict() for e in self.events],
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
                **self._plastic_summary(),

@@ -12,10 +12,10 @@ import pytest
 from fraccrash.cli import main
 from fraccrash.data import Dataset
 from fraccrash.errors import InputError
-from fraccrash.identify import fit
+from fraccrash.fit import fit
 from fraccrash.model import Model, Rod, Simulation
 from fraccrash.modelfile import dump_model, load_model, model_from_dict
-from fraccrash.sweep import make_spec
+from fraccrash.atlas import make_spec
 from fraccrash.units import SIUnits
 
 GOOD = """
@@ -69,7 +69,7 @@ BAD = [
     ("hardening = 2.0", "hardening = nan", "long.hardening: must be finite"),
     ("yield_force = 2.0\n", "hardening = 2.0\n", "short.hardening: needs yield_force"),
     ("yield_force = 1.5", "yeild_force = 1.5", "long.yeild_force: unknown key"),
-    ("dt = 1e-3", "dt = 1e-3\nscheme = \"gl\"", "long.yield_force: scheme 'gl' has no plastic slider"),
+    ("dt = 1e-3", "dt = 1e-3\nscheme = \"paper\"", "long.yield_force: scheme 'paper' has no plastic slider"),
 ]
 
 
@@ -124,27 +124,29 @@ def test_dump_round_trip_and_dotted_names(tmp_path):
     assert plain.with_values({"a.yield_force": 2.0}).rod("a").has_slider
 
 
-def test_atlas_varies_a_yield_force_and_refuses_gl():
+def test_atlas_varies_a_yield_force_and_refuses_paper():
     plain = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0),), simulation=Simulation(1.0, 1e-3))
     spec = make_spec(plain, ["a.yield_force=1:2:3"])
     assert spec.axes[0].name == "a.yield_force"
-    with pytest.raises(InputError, match="--scheme.*plastic slider"):
-        make_spec(plain, ["a.yield_force=1:2:3"], scheme="gl")
+    assert make_spec(plain, ["a.yield_force=1:2:3"], scheme="gl").axes[0].name == "a.yield_force"
+    with pytest.raises(InputError, match="^a.yield_force: scheme .paper. has no plastic slider"):
+        make_spec(plain, ["a.yield_force=1:2:3"], scheme="paper")
 
 
 def test_fit_recovers_a_yield_force():
     """A dotted slider name as a free fit parameter: synthetic data from a known f_y are fitted back."""
-    from fraccrash.identify import model_displacement
+    from fraccrash.fit import model_displacement
 
     truth = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0, yield_force=1.5, hardening=2.0),),
                   simulation=Simulation(1.0, 1e-3))
     t = np.linspace(0.02, 0.8, 40)
-    data = Dataset(t=t, x=model_displacement(truth, t)[0], source="synthetic")
+    data = Dataset(t=t, values=model_displacement(truth, t)[0], source="synthetic")
     start = truth.with_values({"a.yield_force": 2.5})
     res = fit(start, data, ["a.yield_force"], seed=1)
     assert res.params["a.yield_force"] == pytest.approx(1.5, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_compare_models_with_sliders_on_nhtsa_7504(tmp_path, capsys):
     """`fraccrash compare-models --sliders`: the ten rows of issue 11 with the predicted permanent crush."""
     import math

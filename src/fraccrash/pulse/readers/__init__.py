@@ -93,6 +93,22 @@ def read_pulse(path: str | Path, *, channel: str | None = None, unit: str | None
     ``channel`` selects an ISO-MME channel by code; ``unit`` gives the unit of an X-Y file or of a CSV
     ``value_column``; ``time_column``/``time_unit`` and ``value_column`` name CSV columns outside the
     CSV vocabulary. Each is an error for the formats it does not apply to (they state their own).
+
+    Parameters
+    ----------
+    path
+        The file, folder or archive.
+    channel
+        ISO-MME channel code (``?`` matches any character).
+    unit
+        Unit of an X-Y file, or of a CSV ``value_column``.
+    time_column, time_unit, value_column
+        CSV columns outside the vocabulary and the time column's unit.
+
+    Returns
+    -------
+    Pulse
+        The channel as recorded, with what the file says about it.
     """
     path = Path(path)
     source = str(path)
@@ -105,17 +121,17 @@ def read_pulse(path: str | Path, *, channel: str | None = None, unit: str | None
         fmt = "csv"
     else:
         fmt = "nhtsa-xy"
-    csv_only = {"--time-column": time_column, "--time-unit": time_unit, "--value-column": value_column}
+    csv_only = {"time_column": time_column, "time_unit": time_unit, "value_column": value_column}
     for flag, value in csv_only.items():
         if value is not None and fmt != "csv":
             raise InputError(flag, f"only for CSV files, not for a{'n' if fmt[0] in 'ie' else ''} {fmt} file",
                              source)
     if unit is not None and fmt == "iso-mme":
-        raise InputError("--unit", "an ISO-MME channel states its unit", source)
+        raise InputError("unit", "an ISO-MME channel states its unit", source)
     if unit is not None and fmt == "csv" and value_column is None:
-        raise InputError("--unit", "for a CSV file it gives the unit of --value-column: name the column too", source)
+        raise InputError("unit", "for a CSV file it gives the unit of `value_column`: name the column too", source)
     if channel is not None and fmt != "iso-mme":
-        raise InputError("--channel", f"only for ISO-MME tests, not for a {fmt} file", source)
+        raise InputError("channel", f"only for ISO-MME tests, not for a {fmt} file", source)
     if fmt == "iso-mme":
         return read_iso_mme(path, channel=channel)
     if fmt == "csv":

@@ -6,14 +6,14 @@ chosen and no global state is touched.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from .metrics import PulseMetrics
-from .processing import ProcessedPulse
-from .readers import G0
+from ..pulse.metrics import PulseMetrics
+from ..pulse.processing import ProcessedPulse
+from ..pulse.readers import G0
+from ._doc import PULSE, TITLE, figure_doc
 
 
 def _fmt(x, spec: str, scale: float = 1.0) -> str:
@@ -29,6 +29,7 @@ def _marks(ax, m: PulseMetrics, label: bool = False) -> None:
                    label="separation" if label else None)
 
 
+@figure_doc(*PULSE, TITLE)
 def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     """Acceleration (raw and filtered), velocity and crush against time, with max crush and separation."""
     fig = Figure(figsize=(7.5, 8.5), layout="constrained")
@@ -61,6 +62,7 @@ def pulse_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     return fig
 
 
+@figure_doc(*PULSE, TITLE)
 def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
     """Contact force (-m a; -a/g without a mass) against crush, over the impact (first contact to separation)."""
     fig = Figure(figsize=(6.5, 4.8), layout="constrained")
@@ -91,16 +93,17 @@ def force_crush_figure(p: ProcessedPulse, m: PulseMetrics, title: str = ""):
 _COLORS = ("tab:gray", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:blue")
 
 
+@figure_doc(("comp", "A rod-law comparison (:mod:`fraccrash.pulse.comparison`)."), TITLE)
 def comparison_figure(comp, title: str = ""):
     """The fitted velocity of every candidate against the measured one, and the residuals (SI, ms from
     first contact)."""
-    from ..identify import model_series
+    from ..fit import model_series
 
     u = comp.units
     fig = Figure(figsize=(8.0, 7.0), layout="constrained")
     ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.6]})
     t_ms = comp.data.t * u.time * 1e3
-    ax.plot(t_ms, comp.data.x * u.v0, "o", color="black", ms=3, label="measured", zorder=5)
+    ax.plot(t_ms, comp.data.values * u.v0, "o", color="black", ms=3, label="measured", zorder=5)
     tt = np.linspace(0.0, float(comp.data.t[-1]), 400)
     best = comp.best.name
     for f, color in zip(comp.fits, _COLORS):
@@ -109,7 +112,7 @@ def comparison_figure(comp, title: str = ""):
         lw = 2.2 if f.name == best else 1.1
         ax.plot(tt * u.time * 1e3, y * u.v0, color=color, lw=lw,
                 label=f"{f.name}: RMSE {f.rmse_si:.3f} m/s, AICc {r.aicc:.1f}")
-        axr.plot(t_ms, (r.x_fit - r.x_data) * u.v0, color=color, lw=lw)
+        axr.plot(t_ms, (r.fit_values - r.data_values) * u.v0, color=color, lw=lw)
     ax.axhline(0, color="gray", lw=0.5)
     ax.set_ylabel("vehicle velocity [m/s]")
     ax.grid(alpha=0.3)
@@ -123,10 +126,12 @@ def comparison_figure(comp, title: str = ""):
     return fig
 
 
+@figure_doc(("comp", "A rod-law comparison (:mod:`fraccrash.pulse.comparison`)."),
+            ("p, m", "The processed pulse and its metrics."), ("mass", "Vehicle mass (kg)."), TITLE)
 def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass: float, title: str = ""):
     """Measured contact force -m a against crush (first contact to separation) with the best fit's and the
     best one-rod fit's."""
-    from .comparison import model_force_crush
+    from ..pulse.comparison import model_force_crush
 
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")
     ax = fig.subplots()
@@ -148,40 +153,4 @@ def force_crush_comparison_figure(comp, p: ProcessedPulse, m: PulseMetrics, mass
     ax.legend(loc="best", fontsize=8)
     ax.set_title(title or f"Force-crush, first contact to separation ({end * 1e3:.1f} ms), m = {mass:g} kg",
                  fontsize=10)
-    return fig
-
-
-def fit_figure_si(result, start=None, title: str = ""):
-    """A fit of SI data in SI: data, fitted curve (and the starting model's) and residuals against the data's
-    own time axis from first contact (ms); velocity in m/s, displacement in m, acceleration in g."""
-    from ..identify import model_series
-
-    u = result.data_units
-    q = result.quantity
-    scale, unit = {"displacement": (u.length, "m"), "velocity": (u.v0, "m/s"),
-                   "acceleration": (u.acceleration / G0, "g")}[q]
-    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
-    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
-    tt = np.linspace(0.0, float(result.t.max()), 400)
-    t_ms = tt * u.time * 1e3
-    if start is not None:
-        ys, _ = model_series(start, tt, q, scheme=result.scheme, dt=result.dt)
-        ax.plot(t_ms, ys * scale, color="gray", ls="--", lw=1, label="start (model file)")
-    yf, _ = model_series(result.model, tt, q, scheme=result.scheme, dt=result.dt)
-    ax.plot(t_ms, yf * scale, color="tab:blue", label="fit")
-    marker = "o" if result.t.size <= 200 else "."
-    td = result.t * u.time * 1e3
-    ax.plot(td, result.x_data * scale, marker, color="black", ms=4 if marker == "o" else 2, label="data")
-    ax.set_ylabel(f"{q} [{unit}]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    res = (result.x_fit - result.x_data) * scale
-    axr.axhline(0, color="gray", lw=0.6)
-    axr.plot(td, res, marker, color="tab:red", ms=3 if marker == "o" else 2)
-    axr.set_ylabel(f"fit - data [{unit}]")
-    axr.set_xlabel("time since first contact [ms]")
-    axr.grid(alpha=0.3)
-    rmse = math.sqrt(result.sse / result.n) * scale
-    fig.suptitle(f"{title}  RMSE = {rmse:.4g} {unit}, NRMSE = {100 * result.nrmse:.2f}% (RMSE / data range), "
-                 f"scheme {result.scheme}".strip(), fontsize=9)
     return fig

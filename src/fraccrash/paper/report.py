@@ -16,15 +16,16 @@ longer rod comes from *our* phase-1 refit, then the shorter rod and mu are fitte
 The global fit frees all ten parameters (both rods' alpha, tau_x, tau_f, eps, the engagement time T1 and
 mu) on all 14 points, starting from the paper's staged values.
 
-The model comparison (issue item 4) fits Kelvin-Voigt (alpha = 1, tau_f = 0), standard Zener (alpha = 1)
+The model comparison fits Kelvin-Voigt (alpha = 1, tau_f = 0), standard Zener (alpha = 1)
 and fractional Zener rods, one rod and two rods, staged (the paper's protocol: eps = 1, T1 = 0.046) and
 global, and scores every model on the same 14 points: SSE, NRMSE, AIC, AICc, BIC, number of parameters.
 Two more rows refit the fractional two-rod model with a friction tyre-road contact can give, mu <= 1.
 
-Rods that yield (issue 11): the classical staged protocol's second stage is refitted with a perfectly plastic
+Rods that yield: the classical staged protocol's second stage is refitted with a perfectly plastic
 slider on each rod (``long.yield_force`` and ``short.yield_force`` free, H = 0) with mu free, mu <= 1 and
 mu = 0, beside the same stage without sliders at mu <= 1 and mu = 0, so that the table says whether plausible
-friction with permanent crush fits as well as the implausible mu did.
+friction with permanent crush fits as well as the implausible mu did; the fractional staged protocol's second
+stage likewise (sliders at mu free, mu <= 1 and mu = 0, no sliders at mu = 0; mu <= 1 is the row above).
 
 Independent fits run in worker processes when ``workers > 1``; every fit is seeded and receives the same
 inputs in either case, so the answer does not depend on the number of workers.
@@ -33,262 +34,21 @@ inputs in either case, so the answer does not depend on the number of workers.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import time
-from concurrent import futures
 from dataclasses import dataclass
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
-from .data import Dataset, paper_data
-from .errors import InputError
-from .events import EventKind, Script
-from .identify import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, fit, information_criteria
-from .model import Friction, Model, Rod, Simulation
-from .schemes import get_scheme
-
-T_END = 0.151
-"""Duration of the test, T = 150 ms (dimensionless 0.151)."""
-T1 = 0.046
-"""The engagement time of the shorter rod the paper reads off Fig. 3."""
-DT = 1e-4
-"""Time step of the reproduction (the examples' step)."""
-EXPLORE_DT = 3e-4
-"""Step of the exploration stage of the many-parameter (global) fits; they converge at DT."""
-
-Progress = Callable[[int, int, str], None]
-"""Progress callback: (fits done, fits in total, label of the fit just finished)."""
-
-
-# -- the paper's models -------------------------------------------------------------------------------
-def _sim() -> Simulation:
-    return Simulation(t_end=T_END, dt=DT)
-
-
-def one_rod_model(alpha: float = 0.999, tau_x: float = 24.886, tau_f: float = 0.047, eps: float = 1.0) -> Model:
-    """The one-rod model of Fig. 1 (paper values of Fig. 3 by default)."""
-    return Model(rods=(Rod("rod", alpha, tau_x, tau_f, eps, gap=0.0),), simulation=_sim(), name="one-rod")
-
-
-def two_rod_model(classical: bool = False) -> Model:
-    """The two-rod model of Fig. 2 with the paper's reported values (Figs. 5a/6, or 5b if ``classical``)."""
-    if classical:
-        long = Rod("long", 1.0, 75.575, 0.58, 1.0, gap=0.0)
-        short = Rod("short", 1.0, 77.941, 5e-7, 1.0, engage_time=T1)
-        mu = 5.048
-    else:
-        long = Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0)
-        short = Rod("short", 0.95, 98.373, 1e-4, 1.0, engage_time=T1)
-        mu = 2.723
-    return Model(rods=(long, short), friction=Friction(mu=mu, active="after-approach"), simulation=_sim(),
-                 name="two-rod-classical" if classical else "two-rod-fractional")
-
-
-_LONG_F = ("long.alpha", "long.tau_x", "long.tau_f")
-_LONG_C = ("long.tau_x", "long.tau_f")
-_SHORT_F = ("short.alpha", "short.tau_x", "short.tau_f", "friction.mu")
-_SHORT_C = ("short.tau_x", "short.tau_f", "friction.mu")
-_MU1 = (("friction.mu", (0.0, 1.0)),)
-"""A friction tyre-road contact can give: the plausible-friction variants of the comparison."""
-_ALL_TWO = ("long.alpha", "long.tau_x", "long.tau_f", "long.eps", "short.alpha", "short.tau_x", "short.tau_f",
-            "short.eps", "short.engage_time", "friction.mu")
-
-
-@dataclass(frozen=True)
-class Case:
-    """One of the paper's fits."""
-
-    id: str
-    """Identifier in summary.json."""
-    title: str
-    """What is fitted."""
-    figure: str
-    """The paper's figure."""
-    model: Model
-    """The model with the paper's reported values."""
-    data: str
-    """Paper table: ``table1``, ``table2`` or ``all``."""
-    free: tuple[str, ...]
-    """Parameters the paper fitted in this case."""
-    params: tuple[str, ...]
-    """Parameters reported in summary.json (free ones and the ones the case fixes)."""
-    stage1: str | None = None
-    """Case whose refit supplies the longer rod (staged fits)."""
-    reported: Mapping[str, float] | None = None
-    """Figures the paper reports for the case besides the parameters."""
-
-
-def cases() -> tuple[Case, ...]:
-    """The paper's five cases."""
-    frac, clas = two_rod_model(False), two_rod_model(True)
-    two = ("long.alpha", "long.tau_x", "long.tau_f", "long.eps", "short.alpha", "short.tau_x", "short.tau_f",
-           "short.eps", "short.engage_time", "friction.mu")
-    reported = {"T1": T1, "T2": 0.077, "separation_short": 0.088, "f_long_T": 2.4646, "v_T": -0.0294,
-                "nrmse": 0.01}
-    return (
-        Case("one-rod-fractional", "one fractional rod, all 14 points (eps = 1)", "Fig. 3", one_rod_model(), "all",
-             ("rod.alpha", "rod.tau_x", "rod.tau_f"), ("rod.alpha", "rod.tau_x", "rod.tau_f", "rod.eps")),
-        Case("phase1-fractional", "longer rod, fractional, Table 1 (eps = 1)", "Fig. 4", frac, "table1", _LONG_F,
-             ("long.alpha", "long.tau_x", "long.tau_f", "long.eps")),
-        Case("phase1-classical", "longer rod, standard Zener, Table 1 (eps = 1)", "Fig. 4", clas, "table1",
-             _LONG_C, ("long.alpha", "long.tau_x", "long.tau_f", "long.eps")),
-        Case("two-rod-fractional", "two fractional rods, Table 2 (staged)", "Figs. 5a, 6", frac, "table2",
-             _SHORT_F, two, stage1="phase1-fractional", reported=reported),
-        Case("two-rod-classical", "two standard Zener rods, Table 2 (staged)", "Fig. 5b", clas, "table2", _SHORT_C,
-             two, stage1="phase1-classical", reported={"nrmse": 0.01}),
-    )
-
-
-# -- work units ---------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Fit:
-    """One fit of the plan; it may depend on earlier fits."""
-
-    label: str
-    model: Model
-    data: str
-    free: tuple[str, ...]
-    base: str | None = None
-    """A fit whose fitted model replaces ``model`` (the second stage of a staged fit)."""
-    starts_from: tuple[str, ...] = ()
-    """Fits whose values are extra starting points: a global fit starts from the staged one and from the
-    nested simpler law, so it can never end above them."""
-    nests: tuple[str, ...] = ()
-    """Fits of nested, simpler models on the same parameters (the staged fit, or Kelvin-Voigt in Zener in
-    fractional Zener): if one of them scores lower on this fit's data, the fit is resumed from its values,
-    so the richer model never ends above it."""
-    wide: bool = False
-    """A many-parameter fit: twice the starts, explored at the coarser step EXPLORE_DT."""
-    profile: bool = False
-    """Add the profile likelihood of every free parameter."""
-    bounds: tuple[tuple[str, tuple[float, float]], ...] = ()
-    """Bounds other than the defaults, as (name, (lo, hi)) pairs."""
-    set_values: tuple[tuple[str, float], ...] = ()
-    """Values set on the starting model (after ``base``), e.g. a slider added to the stage-1 rod."""
-    narrow: bool = False
-    """Half the starts (the stage-2 variants of issue 11, which keep the reproduction within its time)."""
-
-    @property
-    def after(self) -> tuple[str, ...]:
-        return ((self.base,) if self.base else ()) + self.starts_from
-
-
-def _kv(model: Model) -> Model:
-    """Every rod of ``model`` made Kelvin-Voigt: alpha = 1, tau_f = 0."""
-    return model.with_values({k: v for r in model.rods for k, v in ((f"{r.name}.alpha", 1.0),
-                                                                   (f"{r.name}.tau_f", 0.0))})
-
-
-def _plan() -> list[_Fit]:
-    """Every fit of the reproduction, in an order that keeps two workers busy (longest chain first)."""
-    frac, clas = two_rod_model(False), two_rod_model(True)
-    kv_two = _kv(clas)
-    one = one_rod_model()
-    no_alpha = tuple(p for p in _ALL_TWO if not p.endswith(".alpha"))
-    no_tauf = tuple(p for p in no_alpha if not p.endswith(".tau_f"))
-    return [
-        _Fit("global/fractional-two-rod", frac, "all", _ALL_TWO,
-             nests=("phase1-fractional/stage2", "global/zener-two-rod"), wide=True),
-        _Fit("global/zener-two-rod", clas, "all", no_alpha, nests=("phase1-classical/stage2", "global/kv-two-rod"),
-             wide=True),
-        _Fit("global/kv-two-rod", kv_two, "all", no_tauf, nests=("staged/kv-two-rod/stage2",), wide=True),
-        _Fit("global/fractional-two-rod/mu<=1", frac, "all", _ALL_TWO, wide=True, bounds=_MU1),
-        _Fit("phase1-fractional/stage2/mu<=1", frac, "table2", _SHORT_F, base="phase1-fractional", bounds=_MU1),
-        _Fit("phase1-fractional", frac, "table1", _LONG_F, profile=True),
-        _Fit("phase1-fractional/stage2", frac, "table2", _SHORT_F, base="phase1-fractional"),
-        _Fit("phase1-classical", clas, "table1", _LONG_C),
-        _Fit("phase1-classical/stage2", clas, "table2", _SHORT_C, base="phase1-classical"),
-    ] + [
-        _Fit(f"phase1-classical/stage2{tag}", clas, "table2", free, base="phase1-classical", bounds=bounds,
-             set_values=values, narrow=True)
-        for tag, free, bounds, values in _SLIDER_VARIANTS
-    ] + [
-        _Fit("staged/kv-two-rod", kv_two, "table1", ("long.tau_x",)),
-        _Fit("staged/kv-two-rod/stage2", kv_two, "table2", ("short.tau_x", "friction.mu"), base="staged/kv-two-rod"),
-        _Fit("one-rod-fractional", one, "all", ("rod.alpha", "rod.tau_x", "rod.tau_f")),
-        _Fit("global/kv-one-rod", _kv(one), "all", ("rod.tau_x", "rod.eps")),
-        _Fit("global/zener-one-rod", one.with_values({"rod.alpha": 1.0}), "all", ("rod.tau_x", "rod.tau_f", "rod.eps"),
-             nests=("global/kv-one-rod",)),
-        _Fit("global/fractional-one-rod", one, "all", ("rod.alpha", "rod.tau_x", "rod.tau_f", "rod.eps"),
-             nests=("one-rod-fractional", "global/zener-one-rod")),
-    ]
-
-
-_SLIDERS = (("long.yield_force", 5.0), ("short.yield_force", 50.0))
-"""Starting yield forces of the slider rows (below the published model's peak forces 6.3 and 67.7)."""
-_SLIDER_VARIANTS = (
-    ("/mu<=1", _SHORT_C, _MU1, ()),
-    ("/mu=0", _SHORT_C[:2], (), (("friction.mu", 0.0),)),
-    ("/sliders", _SHORT_C + tuple(k for k, _ in _SLIDERS), (), _SLIDERS),
-    ("/sliders/mu<=1", _SHORT_C + tuple(k for k, _ in _SLIDERS), _MU1, _SLIDERS + (("friction.mu", 1.0),)),
-    ("/sliders/mu=0", _SHORT_C[:2] + tuple(k for k, _ in _SLIDERS), (), _SLIDERS + (("friction.mu", 0.0),)),
-)
-"""(label suffix, free parameters, bounds, values set) of the classical stage-2 variants of issue 11."""
-
-
-def _run_fit(node: _Fit, base: Model | None, extra: list[dict], scheme: str, dt: float, seed: int,
-             starts: int) -> FitResult:
-    """One fit of the plan (runs in a worker process when workers > 1)."""
-    start = base or node.model
-    if node.set_values:
-        start = start.with_values(dict(node.set_values))
-    return fit(start, paper_data(node.data), node.free, scheme=scheme, dt=dt, seed=seed,
-               starts=2 * starts if node.wide else (max(1, starts // 2) if node.narrow else starts),
-               extra_starts=extra, profile=node.profile,
-               explore_dt=max(EXPLORE_DT, dt) if node.wide else None, bounds=dict(node.bounds))
-
-
-def _execute(plan: list[_Fit], scheme: str, dt: float, seed: int, starts: int, workers: int,
-             progress: Progress | None) -> dict[str, FitResult]:
-    """Run the plan, each fit once its dependencies are done, on ``workers`` processes."""
-    fits: dict[str, FitResult] = {}
-    todo = list(plan)
-
-    def args(node: _Fit) -> tuple:
-        base = fits[node.base].model if node.base else None
-        extra = [{p: fits[k].model.value(p) for p in node.free} for k in node.starts_from]
-        return node, base, extra, scheme, dt, seed, starts
-
-    def finished(node: _Fit, r: FitResult) -> None:
-        fits[node.label] = r
-        if progress:
-            progress(len(fits), len(plan), node.label)
-
-    if workers <= 1:
-        while todo:  # in plan order, each fit once its dependencies are done
-            node = next(n for n in todo if all(k in fits for k in n.after))
-            todo.remove(node)
-            finished(node, _run_fit(*args(node)))
-    else:
-        ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-        with futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            running: dict[futures.Future, _Fit] = {}
-            while todo or running:
-                for node in [n for n in todo if all(k in fits for k in n.after)]:
-                    todo.remove(node)
-                    running[pool.submit(_run_fit, *args(node))] = node
-                done, _ = futures.wait(running, return_when=futures.FIRST_COMPLETED)
-                for fut in done:
-                    finished(running.pop(fut), fut.result())
-    for node in sorted(plan, key=lambda n: _depth(n, plan)):
-        data = paper_data(node.data)
-        for other in node.nests:
-            # the other fit may be on other data (a staged fit): compare on this fit's data
-            if evaluate(fits[other].model, data, scheme=scheme, dt=dt).sse < fits[node.label].sse:
-                start = {p: fits[other].model.value(p) for p in node.free}
-                base = fits[node.base].model if node.base else None
-                r = fit(base or node.model, data, node.free, scheme=scheme, dt=dt, seed=seed, starts=1,
-                        extra_starts=[start], profile=node.profile, bounds=dict(node.bounds))
-                if r.sse < fits[node.label].sse:
-                    fits[node.label] = r
-    return fits
-
-
-def _depth(node: _Fit, plan: list[_Fit]) -> int:
-    """How many nested laws lie below ``node`` (0 for Kelvin-Voigt): the order of the nesting guard."""
-    by = {n.label: n for n in plan}
-    return max((1 + _depth(by[k], plan) for k in node.nests), default=0)
+from ..data import Dataset, paper_data
+from ..errors import InputError
+from ..events import EventKind, Script
+from ..fit import FIT_SCHEME, NRMSE_DEFINITION, FitResult, evaluate, information_criteria
+from ..model import Model
+from ..progress import ProgressCallback
+from ..schemes import get_scheme
+from .cases import _ALL_TWO, DT, T_END, case_by_id, cases, two_rod_model
+from .plan import _FRAC_SLIDER_VARIANTS, _SLIDER_VARIANTS, _execute, _plan
 
 
 # -- the reproduction ---------------------------------------------------------------------------------
@@ -314,6 +74,13 @@ class Reproduction:
     """Every fit by label (for figures)."""
     elapsed_s: float
     """Wall time of the computation."""
+
+    def case(self, case_id: str) -> dict:
+        """The entry of :attr:`cases` with this ``id``."""
+        for c in self.cases:
+            if c["id"] == case_id:
+                return c
+        raise InputError("case", f"unknown case {case_id!r} (one of {', '.join(c['id'] for c in self.cases)})")
 
     def summary(self) -> dict:
         """The content of summary.json."""
@@ -347,7 +114,7 @@ def _fit_block(r: FitResult, params: tuple[str, ...], sse_paper: float | None, d
     vals = {p: r.model.value(p) for p in params}
     d = r.as_dict()
     out = {"params": vals, "free": list(r.free), "sse": r.sse, "nrmse": r.nrmse,
-           "nrmse_mean": math.sqrt(r.sse / r.n) / float(np.mean(data.x)),
+           "nrmse_mean": math.sqrt(r.sse / r.n) / float(np.mean(data.values)),
            "stderr": d["stderr"], "ci95": d["ci95"], "aic": d["aic"], "bic": d["bic"], "dof": r.dof,
            "nfev": r.nfev, "warnings": list(r.warnings)}
     if r.profiles:
@@ -359,8 +126,28 @@ def _fit_block(r: FitResult, params: tuple[str, ...], sse_paper: float | None, d
 
 
 def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0, starts: int = 8,
-              workers: int = 1, progress: Progress | None = None) -> Reproduction:
-    """Run the whole reproduction (see the module docstring)."""
+              workers: int = 1, progress: ProgressCallback | None = None) -> Reproduction:
+    """Run the whole reproduction (see the module docstring).
+
+    Parameters
+    ----------
+    scheme
+        Scheme of every evaluation and fit.
+    dt
+        Time step (dimensionless).
+    seed
+        Seed of every multi-start stage.
+    starts
+        Starts per fit.
+    workers
+        Processes for independent fits (the answer does not depend on it).
+    progress
+        Called with a :class:`~fraccrash.progress.Progress` after each fit.
+
+    Returns
+    -------
+    Reproduction
+    """
     scheme = get_scheme(scheme).name
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError("seed", f"must be a whole number >= 0, got {seed!r}")
@@ -372,7 +159,7 @@ def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0,
     for case in cases():
         ev = evaluate(case.model, data[case.data], scheme=scheme, dt=dt)
         paper = {"params": {p: case.model.value(p) for p in case.params}, "sse": ev.sse, "nrmse": ev.nrmse,
-                 "nrmse_mean": ev.rmse / float(np.mean(data[case.data].x))}
+                 "nrmse_mean": ev.rmse / float(np.mean(data[case.data].values))}
         label = case.id if case.stage1 is None else case.stage1 + "/stage2"
         r = fits[label]
         refit = _fit_block(r, case.params, ev.sse, data[case.data])
@@ -395,7 +182,7 @@ def reproduce(*, scheme: str | None = FIT_SCHEME, dt: float = DT, seed: int = 0,
                        "our_staged_sse": staged_all.sse, "figures": _figures(g.model, scheme, dt)})
 
     comparison = _comparison(fits, data["all"], scheme, dt)
-    paper_figures = {"reported": dict(cases()[3].reported or {}),
+    paper_figures = {"reported": dict(case_by_id("two-rod-fractional").reported or {}),
                      "paper_scheme": _figures(two_rod_model(False), "paper", dt),
                      "gl_scheme": _figures(two_rod_model(False), "gl", dt)}
     return Reproduction(scheme=scheme, dt=dt, seed=seed, cases=tuple(case_rows), global_fit=global_fit,
@@ -438,21 +225,25 @@ def _comparison(fits: Mapping[str, FitResult], data: Dataset, scheme: str, dt: f
     row("fractional Zener", 2, "staged refit, mu <= 1", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     r = fits["global/fractional-two-rod/mu<=1"]
     row("fractional Zener", 2, "global, mu <= 1", len(r.free), r.model, r.model.friction.mu)
-    s1 = fits["phase1-classical"]
-    for tag, _free, _b, _v in _SLIDER_VARIANTS:
-        s2 = fits["phase1-classical/stage2" + tag]
-        label = "standard Zener + sliders" if "sliders" in tag else "standard Zener"
-        cond = {"sliders": "mu free", "mu<=1": "mu <= 1", "mu=0": "mu = 0"}[tag.split("/")[-1]]
-        row(label, 2, f"staged refit, {cond}", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
+    for law, key, variants in (("standard Zener", "phase1-classical", _SLIDER_VARIANTS),
+                               ("fractional Zener", "phase1-fractional", _FRAC_SLIDER_VARIANTS)):
+        s1 = fits[key]
+        for tag, _free, _b, _v in variants:
+            s2 = fits[key + "/stage2" + tag]
+            label = law + " + sliders" if "sliders" in tag else law
+            cond = {"sliders": "mu free", "mu<=1": "mu <= 1", "mu=0": "mu = 0"}[tag.split("/")[-1]]
+            row(label, 2, f"staged refit, {cond}", len(s1.free) + len(s2.free), s2.model, s2.model.friction.mu)
     return rows
 
 
-def slider_conclusion(comparison: tuple[dict, ...] | list[dict]) -> str:
-    """What the sliders bought on the paper's data, in one paragraph computed from the comparison rows."""
-    staged = {(r["fit"], r["sliders"]): r for r in comparison if r["model"].startswith("standard Zener")
+def slider_conclusion(comparison: tuple[dict, ...] | list[dict], law: str = "standard Zener") -> str:
+    """What the sliders bought on the paper's data, in one paragraph computed from the comparison rows of the
+    staged protocol with rods of ``law`` (``standard Zener``: the classical one, or ``fractional Zener``)."""
+    staged = {(r["fit"], r["sliders"]): r for r in comparison if r["model"].startswith(law)
               and r["rods"] == 2 and r["fit"].startswith("staged refit")}
     base = staged[("staged refit", False)]
-    parts = [f"Classical staged protocol on all 14 points: without sliders SSE {_g(base['sse'])} at mu = "
+    protocol = "Classical" if law == "standard Zener" else "Fractional"
+    parts = [f"{protocol} staged protocol on all 14 points: without sliders SSE {_g(base['sse'])} at mu = "
              f"{_g(base['mu'], 3)}, {_g(staged[('staged refit, mu <= 1', False)]['sse'])} at mu <= 1 and "
              f"{_g(staged[('staged refit, mu = 0', False)]['sse'])} at mu = 0."]
     for cond in ("mu free", "mu <= 1", "mu = 0"):
@@ -536,7 +327,7 @@ def report_markdown(rep: Reproduction) -> str:
     for key, label in _LABELS.items():
         L.append(f"| {label} | {_g(pf['reported'].get(key), 5)} | {_g(pf['paper_scheme'].get(key), 5)} | "
                  f"{_g(pf['gl_scheme'].get(key), 5)} |")
-    two = [c for c in rep.cases if c["id"] == "two-rod-fractional"][0]
+    two = rep.case("two-rod-fractional")
     L += ["", f"With our staged refit (scheme `{rep.scheme}`): " + ", ".join(
         f"{k} = {_g(two['refit']['figures'].get(k), 4)}" for k in _LABELS) + ".", ""]
     g = rep.global_fit
@@ -546,7 +337,7 @@ def report_markdown(rep: Reproduction) -> str:
           f"(NRMSE {100 * g['nrmse']:.2f}%, dof {g['dof']}). Its impact: T1 = {_g(g['figures']['T1'])}, "
           f"T2 = {_g(g['figures']['T2'])}, script `{g['figures']['script']}`.", "",
           "| parameter | paper (staged) | global fit |", "|---|---|---|"]
-    paper_two = rep.cases[3]["paper"]["params"]
+    paper_two = rep.case("two-rod-fractional")["paper"]["params"]
     for name, v in g["params"].items():
         L.append(f"| `{name}` | {_g(paper_two[name], 5)} | {_pm(v, g['stderr'].get(name))} |")
     if g["warnings"]:
@@ -561,10 +352,10 @@ def report_markdown(rep: Reproduction) -> str:
         L.append(f"| {row['model']} | {row['rods']} | {row['fit']} | {row['k']} | {_g(row['sse'])} | "
                  f"{100 * row['nrmse']:.2f}% | {_g(row['aic'], 5)} | {_g(row['aicc'], 5)} | {_g(row['bic'], 5)} | "
                  f"{_g(row['mu'], 3)} | {_g(row.get('permanent_crush'), 4)} |")
-    L += ["", "### Rods that yield (issue 11)", "", slider_conclusion(rep.comparison)]
+    L += ["", "### Rods that yield (plastic sliders)", "", slider_conclusion(rep.comparison), "",
+          slider_conclusion(rep.comparison, "fractional Zener")]
     L += ["", f"Computed in {rep.elapsed_s:.1f} s.", ""]
     return "\n".join(L)
 
 
-__all__ = ["Case", "DT", "Reproduction", "T1", "T_END", "cases", "one_rod_model", "report_markdown", "reproduce",
-           "two_rod_model"]
+__all__ = ["Reproduction", "report_markdown", "reproduce", "slider_conclusion"]

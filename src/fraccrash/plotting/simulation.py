@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .events import EventKind
-from .result import SimulationResult
+from ..events import EventKind
+from ..result import SimulationResult
+from ._doc import TITLE, figure_doc
 
 _EVENT_STYLE = {EventKind.CONTACT: ("tab:green", "--"), EventKind.APPROACH_END: ("black", ":"),
                 EventKind.SEPARATION: ("tab:red", "--"), EventKind.RECONTACT: ("tab:purple", "--"),
@@ -44,6 +45,8 @@ def mark_events(ax, result: SimulationResult, legend: bool = False, ts: float = 
         ax.add_artist(leg)
 
 
+@figure_doc(("result", "The simulation."), TITLE,
+            ("si", "Draw in SI units; None: when the result has them."))
 def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None = None):
     """x, v and the forces against t, with the phase boundaries marked and named in a legend."""
     si = result.units is not None if si is None else si
@@ -74,12 +77,13 @@ def trajectory_figure(result: SimulationResult, title: str = "", si: bool | None
     return fig
 
 
+@figure_doc(("results", "Label -> simulation; the first is the reference of the differences."), TITLE,
+            ("si", "Draw in SI units; None: when every result has them."))
 def compare_figure(results: dict[str, SimulationResult], title: str = "", si: bool | None = None):
     """x, v and rod forces of several runs overlaid (label -> result), with x differences to the first.
 
     Runs differ by line style (and colour in x, v and the differences); forces are coloured by rod from a
-    palette of their own. The first run's events are marked, with their legend.
-    """
+    palette of their own. The first run's events are marked, with their legend."""
     labels = list(results)
     ref = results[labels[0]]
     si = ref.units is not None if si is None else si
