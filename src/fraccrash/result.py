@@ -234,6 +234,27 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
 
 
 @dataclass(frozen=True)
+class Stepping:
+    """What the run's stepping did: how many steps, how long, and (error-controlled runs) the control."""
+
+    accepted: int
+    """Steps taken (grid intervals of the result)."""
+    rejected: int
+    """Steps redone shorter because their error estimate exceeded the tolerance (0 with fixed steps)."""
+    min_step: float
+    """Shortest step (event and grading nodes included)."""
+    max_step: float
+    """Longest step."""
+    rtol: float | None = None
+    """Relative tolerance; None: fixed steps."""
+    atol: float | None = None
+    """Absolute tolerance (dimensionless); None: fixed steps."""
+    error_estimate: float = float("nan")
+    """Sum of the accepted steps' local error estimates in x (it ignores how errors propagate; the error
+    actually achieved is measured in docs/numerics.md); NaN with fixed steps."""
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """A simulation of one model by one scheme. All arrays are read-only and dimensionless."""
 
@@ -271,6 +292,8 @@ class SimulationResult:
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     plastic: Mapping[str, np.ndarray] | None = None
     """Plastic set p of each rod by rod name (y = y_ve + p, p never decreases); None: no slider."""
+    stepping: Stepping | None = None
+    """What the stepping did (:class:`Stepping`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs

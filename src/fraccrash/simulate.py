@@ -2,15 +2,43 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from .errors import InputError
 from .events import classify
 from .model import Model, Simulation
-from .result import SimulationResult, phase_labels
+from .result import SimulationResult, Stepping, phase_labels
 from .schemes import Scheme, check_slider_support, get_scheme
 
 
+TOLERANCE_RANGE = (1e-13, 0.1)
+"""Admissible tolerances: below 1e-13 the error estimate is rounding; above 0.1 it is not an estimate."""
+
+
+def check_tolerances(rtol: float | None, atol: float | None) -> tuple[float, float] | None:
+    """The rule of the tolerances: each given one a number in TOLERANCE_RANGE; a missing one takes the
+    other's value. Returns (rtol, atol), or None when neither is given (fixed steps)."""
+    if rtol is None and atol is None:
+        return None
+    out = []
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if value is None:
+            out.append(None)
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(name, f"must be a finite number, got {value!r}")
+        lo, hi = TOLERANCE_RANGE
+        if not lo <= value <= hi:
+            raise InputError(name, f"must be in [{lo:g}, {hi:g}], got {value!r}")
+        out.append(float(value))
+    r, a = out
+    return (a if r is None else r), (r if a is None else a)
+
+
 def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
-             t_end: float | None = None) -> SimulationResult:
+             t_end: float | None = None, rtol: float | None = None, atol: float | None = None) -> SimulationResult:
     """Simulate the impact of ``model``.
 
     The run stops at ``t_end`` or when the impact ends (capture or separation), whichever comes first.
@@ -29,6 +57,10 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
         Time step (dimensionless); None: the model file's.
     t_end
         Final time (dimensionless); None: the model file's.
+    rtol, atol
+        Error-controlled stepping (scheme ``pt2``): the step is chosen so that each step's local error
+        estimate in x and v, per unit time, stays below ``atol + rtol |x|`` (``|v|``); ``dt`` is then the
+        first and the largest step. Given one, the other defaults to the same value; neither: fixed steps.
 
     Returns
     -------
@@ -42,7 +74,20 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     model.check_engagement(settings.t_end)
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     check_slider_support(method, [r.name for r in model.rods if r.has_slider])
-    raw = method.integrate(model, settings.dt, settings.t_end)
+    tols = check_tolerances(rtol, atol)
+    if tols is not None and not method.supports_tolerance:
+        raise InputError("rtol", f"scheme {method.name!r} has fixed steps only; use scheme 'pt2' (the default) "
+                         "for error-controlled stepping, or give no rtol/atol")
+    if tols is None:
+        raw = method.integrate(model, settings.dt, settings.t_end)
+    else:
+        raw = method.integrate(model, settings.dt, settings.t_end, rtol=tols[0], atol=tols[1])
+    steps = np.diff(raw.t)
+    stepping = Stepping(accepted=int(steps.size), rejected=raw.rejected,
+                        min_step=float(steps.min()) if steps.size else 0.0,
+                        max_step=float(steps.max()) if steps.size else 0.0,
+                        rtol=None if tols is None else tols[0], atol=None if tols is None else tols[1],
+                        error_estimate=raw.error_estimate)
     names = tuple(r.name for r in model.rods)
     return SimulationResult(scheme=method.name, dt=settings.dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
                             forces={n: raw.forces[i] for i, n in enumerate(names)}, friction=raw.friction,
@@ -52,4 +97,4 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
                             {n: raw.forces_left[i] for i, n in enumerate(names)},
                             mu=model.friction.mu, energy_tolerance=method.energy_tolerance,
                             plastic=None if raw.plastic is None else
-                            {n: raw.plastic[i] for i, n in enumerate(names)})
+                            {n: raw.plastic[i] for i, n in enumerate(names)}, stepping=stepping)

@@ -63,7 +63,14 @@ CF_N_DIRECT = 5     # nodes of a rod's history summed directly before it is comp
 CF_THETA = 6        # first graded step after a contact, relative to t_r
 CF_RATIO = 7        # ratio of the graded steps
 CF_KV_T = 8         # length of the algebraic grading after a fractional Kelvin-Voigt contact (0: none)
-N_CF = 9
+CF_RTOL = 9         # error-controlled stepping: relative and absolute tolerance (both 0: fixed steps)
+CF_ATOL = 10
+CF_WIN = 11         # history younger than this is summed directly, older is folded into the SOE modes (fixed: h)
+N_CF = 12
+# sp[:]: what an error-controlled run did (filled by the kernel)
+SP_REJECTED = 0     # rejected steps
+SP_ERR_X = 1        # sum of the accepted steps' local error estimates in x
+N_SP = 2
 # rp[i, :]: rod i's float parameters (filled by the wrapper) and state (the kernel's)
 RP_KIND = 0         # KIND_*
 RP_KA = 1           # order of the integral carried: alpha (Zener) or 1 - alpha (Kelvin-Voigt)
@@ -577,6 +584,29 @@ def _psi_of(c, s, x1, v1, tau, h, rp, wk, cand):
                 wk[WK_P, rc] - rp[rc, RP_P], rp[rc, RP_PDOT], rp[rc, RP_SLIP_STEP], tau, h)
 
 
+STEP_SAFETY = 0.9
+STEP_GROW = 5.0
+STEP_SHRINK = 0.2
+STEP_PER_UNIT_TIME = 1.0
+"""The local error in x allowed per unit (dimensionless) time, relative to the tolerance."""
+
+
+@njit(inline="always")
+def _step_error(tau, xn, x1, an, a1, rtol, atol):
+    """Error-controlled stepping: (err, le_x) for the tentative step of size tau from node n.
+
+    The mechanics are the trapezoidal rule for (x, v); its local error in x is tau^3 a' / 12, with a' taken
+    from the step itself, (a1 - an) / tau (an is the value right after node n, so the estimate never spans
+    an event at the step's start). ``err`` is le_x relative to STEP_PER_UNIT_TIME (atol + rtol |x|) tau: per
+    unit time, so that the global error (the sum of the local ones) is proportional to the tolerance; err <= 1
+    accepts the step, and since err ~ tau^2 the next step scales as err^(-1/2). The local error in v
+    (tau^3 a'' / 12) is not controlled: against a stiff rod it is large (a'' ~ (t - t_c)^(-1-alpha) after a
+    contact) but damped before it reaches x.
+    """
+    le_x = abs(a1 - an) * tau * tau / 12.0
+    return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
+
+
 @njit(inline="always")
 def _ag_node(tc, T, k, M, r):
     """Node k of the algebraically graded mesh tc + T (k/M)^r (see _kv_grade_start)."""
@@ -813,7 +843,7 @@ def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rp, ri,
 
 
 @njit
-def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod):
+def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod, sp):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
     Every array is allocated (zeros) by the caller, with the layouts named at the top of this module:
@@ -824,7 +854,13 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     Outputs up to the returned last index: ``nodes`` (N_ND, cap) t, x, v, a, q (q[n] the friction acting
     on [t_n, t_{n+1}]); ``rout`` (N_RO, rods, cap) the forces, their left limits at the nodes (they differ
     where a Kelvin-Voigt force jumps, at a contact or re-contact) and the plastic sets; ``phase``; the
-    events in ``ev_t``, ``ev_kind``, ``ev_rod``. Returns (last index, number of events, status).
+    events in ``ev_t``, ``ev_kind``, ``ev_rod``; ``sp`` (N_SP) what an error-controlled run did. Returns
+    (last index, number of events, status).
+
+    With cfg[CF_RTOL] or cfg[CF_ATOL] > 0 the step is error-controlled (``_step_error``): h is the first and
+    the largest step, a step whose error exceeds the tolerance is redone shorter, and the step after an
+    event starts from at most STEP_GROW times the step that ended at it. Otherwise the steps are the nominal
+    grid k h plus the event and grading nodes.
     """
     R = rp.shape[0]
     cap = nodes.shape[1]
@@ -834,6 +870,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     friction_mode = int(cfg[CF_FRICTION])
     use_soe = cfg[CF_USE_SOE] != 0.0
     n_direct = int(cfg[CF_N_DIRECT])
+    win = cfg[CF_WIN]
     t = nodes[ND_T]
     x = nodes[ND_X]
     v = nodes[ND_V]
@@ -859,6 +896,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     stuck = False
     status = ST_T_END
     tol_t = 1e-12 * h
+    rtol = cfg[CF_RTOL]
+    atol = cfg[CF_ATOL]
+    adaptive = rtol > 0.0 or atol > 0.0
+    tau_next = h          # error-controlled stepping: the next step to try
 
     n = 0
     v[0] = 1.0
@@ -884,11 +925,14 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             status = ST_NODE_OVERFLOW
             break
         # -- the step's end before events: the next nominal node, or an earlier engage_time or graded node --
-        k = math.floor(t[n] / h + 1e-9) + 1
-        target = k * h
-        if target - t[n] < 1e-9 * h:
-            target = (k + 1) * h
-        target = min(target, t_end)
+        if adaptive:
+            target = min(t[n] + tau_next, t_end)
+        else:
+            k = math.floor(t[n] / h + 1e-9) + 1
+            target = k * h
+            if target - t[n] < 1e-9 * h:
+                target = (k + 1) * h
+            target = min(target, t_end)
         for i in range(R):
             if ri[i, RI_ENGAGED] == 0 and not math.isnan(rp[i, RP_ENGAGE]) and rp[i, RP_ENGAGE] > t[n] + tol_t:
                 target = min(target, rp[i, RP_ENGAGE])
@@ -971,6 +1015,16 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             tau = best
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
+        if adaptive:
+            err, le_x = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
+            if err > 1.0 and tau > GRADE_FLOOR * h:
+                # rejected: nothing is committed; redo the step shorter
+                tau_next = tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err))
+                sp[SP_REJECTED] += 1.0
+                continue
+            sp[SP_ERR_X] += le_x
+            grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
+            tau_next = min(h, tau * grow)
         any_hit = False
         for c in range(nc):
             rc = max(cand[CA_ROD, c], 0)
@@ -1068,7 +1122,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             for i in range(R):
                 if ri[i, RI_ENGAGED] == 0 or rp[i, RP_NOMEM] != 0.0 or n1 - ri[i, RI_START] < n_direct:
                     continue
-                while ri[i, RI_PIDX] + 1 <= n1 and t[n1] - t[ri[i, RI_PIDX] + 1] >= h * (1.0 - 1e-9):
+                while ri[i, RI_PIDX] + 1 <= n1 and t[n1] - t[ri[i, RI_PIDX] + 1] >= win * (1.0 - 1e-9):
                     p = ri[i, RI_PIDX]
                     dtp = t[p + 1] - t[p]
                     g0 = mR[i, p]

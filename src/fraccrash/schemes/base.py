@@ -30,6 +30,10 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    (``Rod.yield_force``) and returns their plastic sets in ``RawTrajectory.plastic`` with
    the ``yield`` / ``yield-end`` events; :func:`~fraccrash.simulate.simulate` refuses such a model for
    any other scheme before the run starts.
+9. Set ``supports_tolerance = True`` only if ``integrate`` also takes ``rtol`` and ``atol`` (keywords; both
+   0: fixed steps, the results unchanged) and then chooses its steps by an error estimate, with ``dt`` the
+   first and the largest step, returning ``RawTrajectory.rejected`` and ``error_estimate``;
+   :func:`~fraccrash.simulate.simulate` refuses a tolerance for any other scheme before the run starts.
 """
 
 from __future__ import annotations
@@ -74,6 +78,10 @@ class RawTrajectory:
     Kelvin-Voigt rod's contact); None: the forces are continuous at every node."""
     plastic: np.ndarray | None = None
     """Plastic set p of each rod's slider, shape (rods, n); None: the model has no slider."""
+    rejected: int = 0
+    """Steps rejected by the error control (0 with fixed steps)."""
+    error_estimate: float = float("nan")
+    """Error-controlled runs: the sum of the accepted steps' local error estimates in x; NaN otherwise."""
 
 
 class Scheme(ABC):
@@ -84,6 +92,7 @@ class Scheme(ABC):
     description: str = ""
     energy_tolerance: float = 1e-9
     supports_slider: bool = False
+    supports_tolerance: bool = False
 
     @abstractmethod
     def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:

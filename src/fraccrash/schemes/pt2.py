@@ -85,17 +85,20 @@ from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
 MEMORY_MODES = ("soe", "direct")
+ADAPTIVE_WINDOW = 1.0 / 64.0
 
 
 def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe", soe_tol: float = 1e-12,
                   n_direct: int = 16, grade: bool = True, grade_theta: float = 0.1,
-                  grade_ratio: float = 1.3) -> RawTrajectory:
+                  grade_ratio: float = 1.3, rtol: float = 0.0, atol: float = 0.0) -> RawTrajectory:
     """Run scheme ``pt2`` on ``model`` (see the module docstring for the method and the options).
 
     ``memory``: ``"soe"`` (fast, default) or ``"direct"`` (exact product-trapezoidal sums);
     ``soe_tol``: relative kernel tolerance of the fast memory; ``n_direct``: nodes of a rod's
     history summed directly before its memory is compressed; ``grade``: graded steps after contacts
-    of stiff rods, from ``grade_theta`` t_r with ratio ``grade_ratio``.
+    of stiff rods, from ``grade_theta`` t_r with ratio ``grade_ratio``; ``rtol``, ``atol`` (both 0: fixed
+    steps): error-controlled steps, ``dt`` the first and the largest (checked by the caller,
+    :func:`fraccrash.simulate.check_tolerances`).
 
     The first call in a process whose numba cache holds no compiled kernel compiles it, part of it in a
     short-lived child process on a second core (``fraccrash._jit.compile_on_two_cores``); later calls and
@@ -124,14 +127,18 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     rga = np.array([0.0 if nm else 1.0 / math.gamma(k) for k, nm in zip(ka, nomem)])
     trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k != K.KIND_KV) else -1.0)
                      for r, k in zip(rods, kind)])
-    soes = [None if nm else soe_kernel(float(k), dt * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
+    # history older than win is folded into the SOE modes: one nominal step with fixed steps; with error-
+    # controlled steps (shorter than dt) ADAPTIVE_WINDOW dt, so the directly summed window stays a few steps
+    win = dt if rtol == 0.0 and atol == 0.0 else ADAPTIVE_WINDOW * dt
+    soes = [None if nm else soe_kernel(float(k), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
             for k, nm in zip(ka, nomem)]
     Kmax = max([1] + [s.size for s in soes if s is not None])
     # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
     settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
                 K.CF_FRICTION: FRICTION_CODES[model.friction.active], K.CF_USE_SOE: float(memory == "soe"),
                 K.CF_N_DIRECT: int(n_direct), K.CF_THETA: float(grade_theta), K.CF_RATIO: float(grade_ratio),
-                K.CF_KV_T: K.KV_GRADE_T if grade else 0.0}
+                K.CF_KV_T: K.KV_GRADE_T if grade else 0.0, K.CF_RTOL: float(rtol), K.CF_ATOL: float(atol),
+                K.CF_WIN: win}
     cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
     columns = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
                K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
@@ -162,9 +169,10 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         ev_t = np.zeros(MAX_EVENTS)
         ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
         ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
+        sp = np.zeros(K.N_SP)
         last, nev, status = K.run_pt2(cfg, rp, ri, soe, np.zeros((2, R, cap)), wk, np.zeros(2 * R, dtype=np.int64),
                                       np.zeros((K.N_CA, 3 * R + 1), dtype=np.int64), np.zeros(3 * R + 1),
-                                      nodes, rout, phase, ev_t, ev_kind, ev_rod)
+                                      nodes, rout, phase, ev_t, ev_kind, ev_rod, sp)
         if status != K.ST_NODE_OVERFLOW:
             break
         extra *= 4
@@ -174,7 +182,9 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t.copy(), x=x.copy(), v=v.copy(), a=a.copy(), forces=f.copy(), forces_left=fl.copy(),
                          friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
-                         plastic=pl.copy() if np.any(np.isfinite(fy)) else None)
+                         plastic=pl.copy() if np.any(np.isfinite(fy)) else None,
+                         rejected=int(sp[K.SP_REJECTED]),
+                         error_estimate=float(sp[K.SP_ERR_X]) if rtol > 0.0 or atol > 0.0 else math.nan)
 
 
 @register_scheme
@@ -187,6 +197,7 @@ class PT2Scheme(Scheme):
     # trapezoidal mechanics and trapezoidal work integrals conserve the account to rounding (<= 1.1e-13 measured)
     energy_tolerance = 1e-9
     supports_slider = True
+    supports_tolerance = True
 
     def __init__(self, memory: str = "soe", soe_tol: float = 1e-12, grade: bool = True, *, n_direct: int = 16,
                  grade_theta: float = 0.1, grade_ratio: float = 1.3) -> None:
@@ -198,6 +209,8 @@ class PT2Scheme(Scheme):
         self.grade_theta = grade_theta
         self.grade_ratio = grade_ratio
 
-    def integrate(self, model: Model, dt: float, t_end: float) -> RawTrajectory:
+    def integrate(self, model: Model, dt: float, t_end: float, *, rtol: float = 0.0,
+                  atol: float = 0.0) -> RawTrajectory:
         return integrate_pt2(model, dt, t_end, memory=self.memory, soe_tol=self.soe_tol, grade=self.grade,
-                             n_direct=self.n_direct, grade_theta=self.grade_theta, grade_ratio=self.grade_ratio)
+                             n_direct=self.n_direct, grade_theta=self.grade_theta, grade_ratio=self.grade_ratio,
+                             rtol=rtol, atol=atol)

@@ -1,0 +1,103 @@
+"""Error-controlled stepping of ``pt2`` (``simulate(model, rtol=..., atol=...)``).
+
+The reference is ``pt2`` itself at fixed steps dt = 2e-5 and 1e-5, Richardson-extrapolated (its order 2 is
+verified against independent references in the convergence tests); its own error is <= 2e-9 on these
+models (the difference of the dt = 1e-5 run from the extrapolation). The measured achieved/requested ratios
+are in docs/numerics.md.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicHermiteSpline
+
+import fraccrash as fc
+from fraccrash.errors import InputError
+from fraccrash.modelfile import load_model
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_randomized import random_model  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+TOLS = (1e-5, 1e-6, 1e-7, 1e-8)
+
+
+def _x_at(r, tq):
+    t, i = np.unique(r.t, return_index=True)   # an event node repeats a time
+    return CubicHermiteSpline(t, r.x[i], r.v[i])(tq)
+
+
+def _cases():
+    out = [(p.stem, load_model(p), None) for p in sorted((ROOT / "examples").glob("paper-two-rod-*al.toml"))]
+    out.append(("paper-one-rod", load_model(ROOT / "examples" / "paper-one-rod.toml"), None))
+    out += [(f"random-{s}", random_model(s), 1.0) for s in (1, 3, 6)]
+    return out
+
+
+@pytest.mark.parametrize("name, model, t_end", _cases(), ids=[c[0] for c in _cases()])
+def test_error_proportional_to_tolerance(name, model, t_end):
+    coarse = fc.simulate(model, dt=2e-5, t_end=t_end)
+    fine = fc.simulate(model, dt=1e-5, t_end=t_end)
+    errors = []
+    for tol in TOLS:
+        r = fc.simulate(model, dt=1e-3, t_end=t_end, rtol=tol, atol=tol)
+        assert r.invariants.ok, r.message
+        assert r.script == fine.script
+        tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
+        ref = (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0
+        errors.append(float(np.max(np.abs(r.x[: tq.size] - ref))))
+    ratios = np.array(errors) / np.array(TOLS)
+    # never more than 5 times the tolerance asked for ...
+    assert np.all(ratios <= 5.0), ratios
+    # ... and falling with it: not increasing, and at least 5 times smaller for 100 times smaller a tolerance
+    assert all(b <= a * 1.05 for a, b in zip(errors, errors[1:])), errors
+    assert errors[3] <= errors[1] / 5.0, errors
+
+
+def test_stepping_record_and_rejections():
+    model = load_model(ROOT / "examples" / "paper-two-rod-fractional.toml")
+    fixed = fc.simulate(model)
+    st = fixed.stepping
+    assert st.rtol is None and st.rejected == 0 and np.isnan(st.error_estimate)
+    assert st.accepted == fixed.t.size - 1 and st.max_step == pytest.approx(model.simulation.dt, rel=1e-9)
+    r = fc.simulate(model, dt=1e-3, rtol=1e-7)
+    st = r.stepping
+    assert (st.rtol, st.atol) == (1e-7, 1e-7)        # atol defaults to rtol
+    assert st.accepted == r.t.size - 1 and st.rejected > 0
+    assert 0.0 < st.min_step <= st.max_step <= 1e-3 * (1 + 1e-12)
+    assert 0.0 < st.error_estimate < 1e-7
+    # the events are grid nodes, at the fixed-step run's times to the tolerance
+    assert [e.kind for e in r.events] == [e.kind for e in fixed.events]
+    for e, ef in zip(r.events, fixed.events):
+        assert e.t in set(r.t.tolist())
+        assert abs(e.t - ef.t) < 2e-6
+
+
+def test_fixed_steps_unchanged_by_tolerance_code():
+    # the same call without a tolerance takes the nominal grid: every step dt except event / grading nodes
+    model = load_model(ROOT / "examples" / "paper-two-rod-classical.toml")
+    r = fc.simulate(model)
+    assert r.stepping.accepted >= round(model.simulation.t_end / model.simulation.dt)
+    assert np.all(np.isclose(np.diff(r.t), model.simulation.dt) | (np.diff(r.t) < model.simulation.dt))
+
+
+@pytest.mark.parametrize("kwargs, field", [({"rtol": 0.0}, "rtol"), ({"rtol": -1e-6}, "rtol"),
+                                            ({"atol": float("nan")}, "atol"), ({"rtol": 0.5}, "rtol"),
+                                            ({"rtol": "1e-6"}, "rtol"), ({"rtol": 1e-6, "atol": 1e-20}, "atol")])
+def test_bad_tolerances(kwargs, field):
+    model = load_model(ROOT / "examples" / "paper-one-rod.toml")
+    with pytest.raises(InputError) as info:
+        fc.simulate(model, **kwargs)
+    assert info.value.field == field
+
+
+@pytest.mark.parametrize("scheme", ["gl", "paper"])
+def test_fixed_step_schemes_refuse_a_tolerance(scheme):
+    model = load_model(ROOT / "examples" / "paper-one-rod.toml")
+    with pytest.raises(InputError) as info:
+        fc.simulate(model, scheme=scheme, rtol=1e-6)
+    assert info.value.field == "rtol" and scheme in str(info.value)
