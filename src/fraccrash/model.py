@@ -115,6 +115,31 @@ def check_settings(t_end: float, dt: float, unit: str = "") -> tuple[float, floa
     return t_end, dt
 
 
+TOLERANCE_RANGE = (1e-13, 0.1)
+"""Admissible tolerances: below 1e-13 the error estimate is rounding; above 0.1 it is not an estimate."""
+
+
+def check_tolerances(rtol: float | None, atol: float | None, prefix: str = "") -> tuple[float, float] | None:
+    """The rule of the error-control tolerances (dimensionless): each given one a number in TOLERANCE_RANGE;
+    a missing one takes the other's value. Returns (rtol, atol), or None when neither is given (fixed
+    steps). ``prefix`` is put before the field names in messages (``"simulation."`` for a model file)."""
+    if rtol is None and atol is None:
+        return None
+    out = []
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if value is None:
+            out.append(None)
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(prefix + name, f"must be a finite number, got {value!r}")
+        lo, hi = TOLERANCE_RANGE
+        if not lo <= value <= hi:
+            raise InputError(prefix + name, f"must be in [{lo:g}, {hi:g}], got {value!r}")
+        out.append(float(value))
+    r, a = out
+    return (a if r is None else r), (r if a is None else a)
+
+
 @dataclass(frozen=True)
 class Simulation:
     """Default run settings stored in a model file (overridable per call)."""
@@ -125,20 +150,30 @@ class Simulation:
     """Time step (dimensionless), 0 < dt < t_end."""
     scheme: str | None = None
     """Scheme name; ``None`` means the library default."""
+    rtol: float | None = None
+    """Relative tolerance of error-controlled stepping (scheme ``pt2``); None (with ``atol``): fixed steps."""
+    atol: float | None = None
+    """Absolute tolerance (dimensionless); a missing one of the two takes the other's value."""
 
     def __post_init__(self) -> None:
         t_end, dt = check_settings(self.t_end, self.dt)
+        from .schemes import get_scheme  # the registry's rule, named as this field
+
         if self.scheme is not None:
             if not isinstance(self.scheme, str):
                 raise InputError("simulation.scheme", f"must be a string, got {self.scheme!r}")
-            from .schemes import get_scheme  # the registry's rule, named as this field
-
             try:
                 get_scheme(self.scheme)
             except InputError as exc:
                 raise InputError("simulation.scheme", exc.rule) from None
+        tols = check_tolerances(self.rtol, self.atol, "simulation.")
+        if tols is not None and not get_scheme(self.scheme).supports_tolerance:
+            raise InputError("simulation.rtol", f"scheme {self.scheme!r} has fixed steps only; use scheme 'pt2' "
+                             "for error-controlled stepping, or remove rtol/atol")
         object.__setattr__(self, "t_end", t_end)
         object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "rtol", None if tols is None else tols[0])
+        object.__setattr__(self, "atol", None if tols is None else tols[1])
 
 
 @dataclass(frozen=True)

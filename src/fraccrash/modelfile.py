@@ -27,7 +27,7 @@ from .rheology import check_finite, validate_law
 from .units import SIUnits
 
 _TOP = {"simulation", "rods", "friction", "units"}
-_SIM = {"t_end": True, "dt": True, "scheme": False}
+_SIM = {"t_end": True, "dt": True, "scheme": False, "rtol": False, "atol": False}
 _ROD_COMMON = ("name", "alpha", "tau_x", "tau_f")
 _FRICTION = {"mu": True, "active": False}
 _UNITS = {"system": True, "mass": True, "v0": True, "g": False}
@@ -90,7 +90,9 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
     t_end_file, dt_file = check_settings(sim_t["t_end"], sim_t["dt"], " s" if units else "")
     t_end = t_end_file / tscale
     dt = dt_file / tscale
-    simulation = Simulation(t_end=t_end, dt=dt, scheme=sim_t.get("scheme"))
+    # the tolerances are dimensionless in every file (relative to the model's length unit for atol)
+    simulation = Simulation(t_end=t_end, dt=dt, scheme=sim_t.get("scheme"), rtol=sim_t.get("rtol"),
+                            atol=sim_t.get("atol"))
 
     rods_t = data.get("rods")
     if rods_t is None:
@@ -227,6 +229,8 @@ def dump_model(model: Model, *, dt: float | None = None, scheme: str | None = No
     lines += ["[simulation]", f"t_end = {_fmt(sim.t_end * ts)}", f"dt = {_fmt(step * ts)}"]
     if name:
         lines.append(f'scheme = "{name}"')
+    if sim.rtol is not None:
+        lines += [f"rtol = {_fmt(sim.rtol)}", f"atol = {_fmt(sim.atol)}"]
     for r in model.rods:
         lines += ["", "[[rods]]", f'name = "{r.name}"', f"alpha = {_fmt(r.alpha)}"]
         if u is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import MappingProxyType
@@ -253,6 +254,12 @@ class Stepping:
     """Sum of the accepted steps' local error estimates in x (it ignores how errors propagate; the error
     actually achieved is measured in docs/numerics.md); NaN with fixed steps."""
 
+    def as_dict(self) -> dict:
+        """The record for summary.json (None for a missing estimate)."""
+        est = None if math.isnan(self.error_estimate) else self.error_estimate
+        return {"accepted": self.accepted, "rejected": self.rejected, "min_step": self.min_step,
+                "max_step": self.max_step, "rtol": self.rtol, "atol": self.atol, "error_estimate": est}
+
 
 @dataclass(frozen=True)
 class SimulationResult:
@@ -381,6 +388,8 @@ class SimulationResult:
                **self._plastic_summary(),
                "forces_final": self.forces_final, "energy": self.energy.final(),
                "invariants": self.invariants.as_dict()}
+        if self.stepping is not None:
+            out["stepping"] = self.stepping.as_dict()
         if self.units is not None:
             u = self.units
             out["si"] = {"mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g,

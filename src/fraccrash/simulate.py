@@ -2,39 +2,13 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .errors import InputError
 from .events import classify
-from .model import Model, Simulation
+from .model import Model, Simulation, check_tolerances
 from .result import SimulationResult, Stepping, phase_labels
 from .schemes import Scheme, check_slider_support, get_scheme
-
-
-TOLERANCE_RANGE = (1e-13, 0.1)
-"""Admissible tolerances: below 1e-13 the error estimate is rounding; above 0.1 it is not an estimate."""
-
-
-def check_tolerances(rtol: float | None, atol: float | None) -> tuple[float, float] | None:
-    """The rule of the tolerances: each given one a number in TOLERANCE_RANGE; a missing one takes the
-    other's value. Returns (rtol, atol), or None when neither is given (fixed steps)."""
-    if rtol is None and atol is None:
-        return None
-    out = []
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if value is None:
-            out.append(None)
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(name, f"must be a finite number, got {value!r}")
-        lo, hi = TOLERANCE_RANGE
-        if not lo <= value <= hi:
-            raise InputError(name, f"must be in [{lo:g}, {hi:g}], got {value!r}")
-        out.append(float(value))
-    r, a = out
-    return (a if r is None else r), (r if a is None else a)
 
 
 def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
@@ -60,7 +34,8 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     rtol, atol
         Error-controlled stepping (scheme ``pt2``): the step is chosen so that each step's local error
         estimate in x and v, per unit time, stays below ``atol + rtol |x|`` (``|v|``); ``dt`` is then the
-        first and the largest step. Given one, the other defaults to the same value; neither: fixed steps.
+        first and the largest step. Given one, the other defaults to the same value; neither: the model
+        file's (``[simulation] rtol / atol``), else fixed steps.
 
     Returns
     -------
@@ -75,6 +50,8 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     check_slider_support(method, [r.name for r in model.rods if r.has_slider])
     tols = check_tolerances(rtol, atol)
+    if tols is None and sim.rtol is not None:
+        tols = (sim.rtol, sim.atol)
     if tols is not None and not method.supports_tolerance:
         raise InputError("rtol", f"scheme {method.name!r} has fixed steps only; use scheme 'pt2' (the default) "
                          "for error-controlled stepping, or give no rtol/atol")

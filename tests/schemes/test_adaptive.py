@@ -101,3 +101,51 @@ def test_fixed_step_schemes_refuse_a_tolerance(scheme):
     with pytest.raises(InputError) as info:
         fc.simulate(model, scheme=scheme, rtol=1e-6)
     assert info.value.field == "rtol" and scheme in str(info.value)
+
+
+# -- model files and the command line --------------------------------------------------------------------
+def _doc(**sim):
+    return {"simulation": {"t_end": 0.151, "dt": 1e-3, **sim},
+            "rods": [{"name": "r", "alpha": 0.5, "tau_x": 2.0, "tau_f": 0.1, "eps": 1.0, "gap": 0.0}]}
+
+
+def test_model_file_tolerances_round_trip_and_drive_simulate():
+    from fraccrash.modelfile import dump_model, model_from_dict
+
+    model = model_from_dict(_doc(rtol=1e-7))
+    assert (model.simulation.rtol, model.simulation.atol) == (1e-7, 1e-7)
+    again = model_from_dict(__import__("tomllib").loads(dump_model(model)))
+    assert again.simulation == model.simulation
+    r = fc.simulate(model)
+    assert r.stepping.rtol == 1e-7 and r.stepping.rejected >= 0
+    assert np.array_equal(r.x, fc.simulate(model_from_dict(_doc()), rtol=1e-7).x)
+    assert fc.simulate(model_from_dict(_doc())).stepping.rtol is None
+
+
+@pytest.mark.parametrize("sim, field", [({"rtol": 0.0}, "simulation.rtol"), ({"atol": "x"}, "simulation.atol"),
+                                        ({"rtol": 1e-6, "scheme": "gl"}, "simulation.rtol"),
+                                        ({"rtol": True}, "simulation.rtol")])
+def test_model_file_bad_tolerances(sim, field):
+    from fraccrash.modelfile import model_from_dict
+
+    with pytest.raises(InputError) as info:
+        model_from_dict(_doc(**sim))
+    assert info.value.field == field
+
+
+def test_cli_tolerances(tmp_path, capsys):
+    import json
+
+    from fraccrash.cli import main
+
+    model = ROOT / "examples" / "paper-two-rod-fractional.toml"
+    assert main(["simulate", str(model), "--out", str(tmp_path / "ok"), "--rtol", "1e-6", "--dt", "1e-3"]) == 0
+    stepping = json.loads((tmp_path / "ok" / "summary.json").read_text())["stepping"]
+    assert stepping["rtol"] == 1e-6 and stepping["atol"] == 1e-6 and stepping["max_step"] <= 1e-3 * (1 + 1e-12)
+    capsys.readouterr()
+    for argv, needle in ((["--rtol", "0"], "--rtol: must be in"), (["--atol", "1"], "--atol: must be in"),
+                         (["--rtol", "1e-6", "--scheme", "paper"], "--rtol: scheme 'paper' has fixed steps")):
+        assert main(["simulate", str(model), "--out", str(tmp_path / "bad"), *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert needle in err and "Traceback" not in err
+        assert not (tmp_path / "bad").exists()

@@ -31,7 +31,8 @@ FLAGS = {"vary": "--vary", "log": "--log", "free": "--free", "bounds": "--bound"
          "workers": "--workers", "scheduler": "--scheduler", "batch_size": "--batch-size", "out": "--out",
          "cfc": "--cfc", "window": "--window", "channel": "--channel", "unit": "--unit", "time_unit": "--time-unit",
          "time_column": "--time-column", "value_column": "--value-column", "v0": "--v0", "mass": "--mass",
-         "on": "--on", "t0": "--t0", "scheme": "--scheme", "dt": "--dt", "t_end": "--t-end"}
+         "on": "--on", "t0": "--t0", "scheme": "--scheme", "dt": "--dt", "t_end": "--t-end",
+         "rtol": "--rtol", "atol": "--atol"}
 """The library's argument names and the flags that set them: library errors name the argument (a field
 ``free``, or the name in backquotes in a rule's text); the command line names the flag instead."""
 

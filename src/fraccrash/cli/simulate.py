@@ -19,11 +19,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model", help="model file (TOML)")
     p.add_argument("--out", required=True, help="output directory (created)")
     add_run_options(p)
+    p.add_argument("--rtol", type=float, help="relative tolerance: error-controlled steps (scheme pt2), --dt "
+                   "the first and largest step (overrides the model file; --atol defaults to it)")
+    p.add_argument("--atol", type=float, help="absolute tolerance, dimensionless (x in the model's length "
+                   "unit; --rtol defaults to it)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..plotting import simulation as plots
+    from ..model import check_tolerances
     from ..modelfile import load_model
     from ..simulate import simulate
     from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, csv_bytes,
@@ -32,11 +37,12 @@ def run(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out, OUTPUTS, "simulate")
     model = load_model(args.model)
     check_scheme(args.scheme)
+    check_tolerances(args.rtol, args.atol)
     rods = len(model.rods)
     columns = (7 + rods) + ((5 + rods) if model.units is not None else 0)  # trajectory.csv
     dt, t_end = run_overrides(args, model, text_columns=columns)
     announce_compilation()
-    result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
+    result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end, rtol=args.rtol, atol=args.atol)
     check_finite_result(result, model)
     for violation in result.invariants.violations:   # also in summary.json and result.message
         print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)

@@ -98,7 +98,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     history summed directly before its memory is compressed; ``grade``: graded steps after contacts
     of stiff rods, from ``grade_theta`` t_r with ratio ``grade_ratio``; ``rtol``, ``atol`` (both 0: fixed
     steps): error-controlled steps, ``dt`` the first and the largest (checked by the caller,
-    :func:`fraccrash.simulate.check_tolerances`).
+    :func:`fraccrash.model.check_tolerances`).
 
     The first call in a process whose numba cache holds no compiled kernel compiles it, part of it in a
     short-lived child process on a second core (``fraccrash._jit.compile_on_two_cores``); later calls and

@@ -1,0 +1,54 @@
+"""The tolerance-vs-error table of docs/numerics.md ("Error-controlled stepping"), printed as Markdown.
+
+Run from the repository root: ``python docs/scripts/adaptive_tolerance.py`` (about 3 minutes on one core).
+For the paper's example models and the randomized models of tests/schemes/test_randomized.py (seeds
+below, t_end = 1), the max error in x over the nodes of a run with rtol = atol = tol (dt = 1e-3 the first
+and largest step), divided by tol, with the run's step count. The reference is pt2 at fixed dt = 2e-5 and
+1e-5, Richardson-extrapolated; its own error (the dt = 1e-5 run's distance from it) is printed beside.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline
+
+import fraccrash as fc
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "schemes"))
+from test_randomized import random_model  # noqa: E402
+
+TOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
+SEEDS = (1, 2, 3, 5, 6, 7, 9, 10, 11)
+
+
+def _x_at(r, tq):
+    t, i = np.unique(r.t, return_index=True)   # an event node repeats a time
+    return CubicHermiteSpline(t, r.x[i], r.v[i])(tq)
+
+
+def main() -> None:
+    cases = [(p.stem, fc.load_model(p), None) for p in sorted((ROOT / "examples").glob("*.toml"))
+             if not p.stem.endswith("-si")]
+    cases += [(f"randomized, seed {s}", random_model(s), 1.0) for s in SEEDS]
+    print("| model | reference error | " + " | ".join(f"rtol = {t:.0e}" for t in TOLS) + " |")
+    print("|---|---|" + "---|" * len(TOLS))
+    for name, model, t_end in cases:
+        coarse = fc.simulate(model, dt=2e-5, t_end=t_end)
+        fine = fc.simulate(model, dt=1e-5, t_end=t_end)
+        cells = []
+        for tol in TOLS:
+            r = fc.simulate(model, dt=1e-3, t_end=t_end, rtol=tol, atol=tol)
+            tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
+            ref = (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0
+            cells.append(f"{np.max(np.abs(r.x[: tq.size] - ref)) / tol:.3f} ({r.stepping.accepted})")
+        tq = fine.t[fine.t <= coarse.t[-1]]
+        ref_err = np.max(np.abs(fine.x[: tq.size] - (4.0 * fine.x[: tq.size] - _x_at(coarse, tq)) / 3.0))
+        print(f"| {name} | {ref_err:.0e} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
