@@ -58,6 +58,12 @@ when every rod has left the wall after the approach), discretised at second orde
   updated exactly for the piecewise-linear integrand: O(K) per step, K ~ 40, O(N K) per run.
   ``memory="direct"`` keeps the exact product-trapezoidal sums (O(N^2)).
 
+* **Error-controlled stepping** (``rtol``, ``atol``): the step is accepted when the trapezoidal mechanics'
+  local error in x, tau^3 a' / 12 with a' = (a_{n+1} - a_n) / tau, is at most (atol + rtol |x|) tau (per
+  unit time, so that the global error is proportional to the tolerance); a rejected step is redone shorter,
+  dt is the first and largest step, and the events and graded nodes are kept as with fixed steps
+  (docs/numerics.md, "Error-controlled stepping", has the measured errors).
+
 Order 2 in dt for x(t) over the whole impact, events included, for every admissible rod
 (docs/numerics.md has the measured orders). For a rod whose layer no step resolves
 (theta t_r < GRADE_FLOOR dt), the graded steps shorter than BE_MAX dt take m constant over the step, so an
