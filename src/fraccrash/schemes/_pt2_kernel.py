@@ -104,7 +104,8 @@ RP_GR_NEXT = 28     # the next graded node
 RP_AG_TC = 29       # algebraic grading t_c + T (k/M)^r of a fractional Kelvin-Voigt rod: t_c, r, T
 RP_AG_R = 30
 RP_AG_T = 31
-N_RP = 32
+RP_HU = 32          # the uniform step the weights RP_W2L..RP_W1R and SOE_EW2..SOE_P1 are for (fixed steps: h)
+N_RP = 33
 # ri[i, :]: rod i's integer state
 RI_ENGAGED = 0
 RI_START = 1        # node of the rod's first contact (its memory starts there)
@@ -223,8 +224,9 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     st = ri[i, RI_START]
     p = ri[i, RI_PIDX]
     K = ri[i, RI_K]
-    tolh = 1e-10 * h   # nominal steps k h - (k-1) h differ from h by rounding only
-    if use_soe and p == n - 1 and p > st and abs(tau - h) <= tolh and abs(t[n] - t[n - 1] - h) <= tolh:
+    hu = rp[i, RP_HU]
+    tolh = 1e-10 * hu   # nominal steps k h - (k-1) h differ from h by rounding only
+    if use_soe and p == n - 1 and p > st and abs(tau - hu) <= tolh and abs(t[n] - t[n - 1] - hu) <= tolh:
         ew2 = soe[SOE_EW2, i]
         U = soe[SOE_U, i]
         acc = 0.0
@@ -587,6 +589,8 @@ def _psi_of(c, s, x1, v1, tau, h, rp, wk, cand):
 STEP_SAFETY = 0.9
 STEP_GROW = 5.0
 STEP_SHRINK = 0.2
+STEP_KEEP = 1.5
+"""An accepted step that could grow by less than this factor is kept as it is (its weights are reused)."""
 STEP_PER_UNIT_TIME = 1.0
 """The local error in x allowed per unit (dimensionless) time, relative to the tolerance."""
 
@@ -615,9 +619,11 @@ def _ag_node(tc, T, k, M, r):
 
 @njit(helper=True)
 def _init_uniform(h, rp, ri, soe):
-    """The weights of a nominal step h that every uniform step reuses: the product-trapezoidal weights
-    of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1)."""
+    """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
+    of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
+    Fixed steps: the nominal step, once; error-controlled steps: again whenever the step changes."""
     for i in range(rp.shape[0]):
+        rp[i, RP_HU] = h
         if rp[i, RP_NOMEM] != 0.0:
             continue
         ka = rp[i, RP_KA]
@@ -1024,7 +1030,9 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 continue
             sp[SP_ERR_X] += le_x
             grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
-            tau_next = min(h, tau * grow)
+            prop = min(h, tau * grow)
+            if not (prop >= tau_next and prop < STEP_KEEP * tau_next):
+                tau_next = prop   # else keep the step: its uniform weights are computed (see _init_uniform)
         any_hit = False
         for c in range(nc):
             rc = max(cand[CA_ROD, c], 0)
@@ -1127,7 +1135,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     dtp = t[p + 1] - t[p]
                     g0 = mR[i, p]
                     g1 = mL[i, p + 1]
-                    if abs(dtp - h) <= 1e-10 * h:
+                    if abs(dtp - rp[i, RP_HU]) <= 1e-10 * rp[i, RP_HU]:
                         for l in range(ri[i, RI_K]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
                     else:
@@ -1150,6 +1158,9 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     rp[i, RP_UNRESOLVED] = 0.0
                 else:
                     rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
+        if adaptive and use_soe and tau_next != rp[0, RP_HU] and tau_next >= win:
+            # error-controlled steps: the next steps are tau_next long; their uniform weights, once
+            _init_uniform(tau_next, rp, ri, soe)
         n = n1
     if nev > ev_t.size:
         status = ST_EVENT_OVERFLOW

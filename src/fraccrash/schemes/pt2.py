@@ -91,7 +91,7 @@ from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
 MEMORY_MODES = ("soe", "direct")
-ADAPTIVE_WINDOW = 1.0 / 64.0
+ADAPTIVE_WINDOW = 1.0 / 1024.0
 
 
 def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe", soe_tol: float = 1e-12,
