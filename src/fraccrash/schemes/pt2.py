@@ -152,6 +152,11 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R
+    if rtol > 0.0 or atol > 0.0:
+        # error-controlled steps are shorter than dt: their number grows like t_end / sqrt(tol) (measured
+        # 0.7 ... 5.5 t_end / sqrt(tol) on the paper's and the randomized models); room for 8, so that the run
+        # is rarely redone with a larger grid (at most 2e6 nodes ahead: beyond, the grid grows on overflow)
+        extra += int(min(8.0 * t_end / math.sqrt(min(rtol, atol)), 2e6))
     compile_on_two_cores(K.run_pt2, K.__name__, K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
     while True:
         cap = nsteps + 2 + extra
