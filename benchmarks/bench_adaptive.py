@@ -12,27 +12,17 @@ error it achieved, the step counts and the rejected steps. The reference is ``pt
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 import fraccrash as fc
+from bench_simulate import median_time  # this directory is on sys.path when the script runs
 
 MODEL = Path(__file__).resolve().parents[1] / "examples" / "paper-two-rod-fractional.toml"
 TARGETS = (1e-6, 1e-9)
 MAX_STEP = 1e-3
-
-
-def median_time(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def _x_at(r, tq):
