@@ -149,3 +149,18 @@ def test_cli_tolerances(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()[-1]
         assert needle in err and "Traceback" not in err
         assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize("seed", range(48))
+def test_randomized_models_same_events_as_fixed_steps(seed):
+    # the adaptive path (rtol = 1e-8) against fixed steps dt/4 on the whole randomized set: the same impact
+    # script and events, the event times within 2e-5 (both second order; at dt / 4 = 2.5e-4 the fixed run's
+    # own event-time error reaches 1.1e-5 on the fastest sampled rods, see test_randomized; the adaptive
+    # run is within 7.7e-7 of dt / 16), the invariants hold
+    model = random_model(seed)
+    fixed = fc.simulate(model, dt=2.5e-4)
+    r = fc.simulate(model, rtol=1e-8, atol=1e-8)
+    assert r.invariants.ok, r.message
+    assert r.script == fixed.script
+    assert [(e.kind, e.rod) for e in r.events] == [(e.kind, e.rod) for e in fixed.events]
+    assert max((abs(e.t - ef.t) for e, ef in zip(r.events, fixed.events)), default=0.0) < 2e-5
