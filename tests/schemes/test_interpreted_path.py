@@ -19,6 +19,8 @@ out = {{}}
 for s in ("paper", "gl", "pt2"):
     r = fc.simulate(m, scheme=s, dt=2e-3, t_end=0.3)
     out[s] = {{"x": r.x.tolist(), "events": [[e.t, e.kind.value, e.rod] for e in r.events]}}
+r = fc.simulate(m, dt=2e-3, t_end=0.3, rtol=1e-6)
+out["pt2-rtol"] = {{"x": r.x.tolist(), "events": [[e.t, e.kind.value, e.rod] for e in r.events]}}
 print(json.dumps(out))
 """
 
@@ -30,8 +32,11 @@ def test_interpreted_equals_compiled():
                           env=env, timeout=300, check=True)
     interpreted = json.loads(proc.stdout)
     model = fc.load_model(path).with_values({"friction.mu": 3.3})
-    for scheme in ("paper", "gl", "pt2"):
-        r = fc.simulate(model, scheme=scheme, dt=2e-3, t_end=0.3)
+    for scheme in ("paper", "gl", "pt2", "pt2-rtol"):
+        if scheme == "pt2-rtol":   # error-controlled steps
+            r = fc.simulate(model, dt=2e-3, t_end=0.3, rtol=1e-6)
+        else:
+            r = fc.simulate(model, scheme=scheme, dt=2e-3, t_end=0.3)
         # fastmath reassociates the history sums in the compiled path: last-bit differences only
         np.testing.assert_allclose(interpreted[scheme]["x"], r.x, rtol=1e-12, atol=1e-14)
         assert [ev[1:] for ev in interpreted[scheme]["events"]] == [[e.kind.value, e.rod] for e in r.events]
