@@ -1,6 +1,7 @@
 """The tolerance-vs-error table of docs/numerics.md ("Error-controlled stepping"), printed as Markdown.
 
-Run from the repository root: ``python docs/scripts/adaptive_tolerance.py`` (about 3 minutes on one core).
+Run from the repository root: ``python docs/scripts/adaptive_tolerance.py`` (about 3 minutes on one core);
+it also draws docs/figures/adaptive-tolerance.png (achieved error against the tolerance).
 For the paper's example models and the randomized models of tests/schemes/test_randomized.py (seeds
 below, t_end = 1), the max error in x over the nodes of a run with rtol = atol = tol (dt = 1e-3 the first
 and largest step), divided by tol, with the run's step count. The reference is pt2 at fixed dt = 2e-5 and
@@ -13,6 +14,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from scipy.interpolate import CubicHermiteSpline
 
 import fraccrash as fc
@@ -34,20 +36,38 @@ def main() -> None:
     cases = [(p.stem, fc.load_model(p), None) for p in sorted((ROOT / "examples").glob("*.toml"))
              if not p.stem.endswith("-si")]
     cases += [(f"randomized, seed {s}", random_model(s), 1.0) for s in SEEDS]
+    curves = {}
     print("| model | reference error | " + " | ".join(f"rtol = {t:.0e}" for t in TOLS) + " |")
     print("|---|---|" + "---|" * len(TOLS))
     for name, model, t_end in cases:
         coarse = fc.simulate(model, dt=2e-5, t_end=t_end)
         fine = fc.simulate(model, dt=1e-5, t_end=t_end)
         cells = []
+        curves[name] = []
         for tol in TOLS:
             r = fc.simulate(model, dt=1e-3, t_end=t_end, rtol=tol, atol=tol)
             tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
             ref = (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0
-            cells.append(f"{np.max(np.abs(r.x[: tq.size] - ref)) / tol:.3f} ({r.stepping.accepted})")
+            err = float(np.max(np.abs(r.x[: tq.size] - ref)))
+            curves[name].append(err)
+            cells.append(f"{err / tol:.3f} ({r.stepping.accepted})")
         tq = fine.t[fine.t <= coarse.t[-1]]
         ref_err = np.max(np.abs(fine.x[: tq.size] - (4.0 * fine.x[: tq.size] - _x_at(coarse, tq)) / 3.0))
         print(f"| {name} | {ref_err:.0e} | " + " | ".join(cells) + " |", flush=True)
+    fig = Figure(figsize=(6.4, 4.6), layout="constrained")
+    ax = fig.add_subplot()
+    tols = np.array(TOLS)
+    for name, errs in curves.items():
+        style = "-o" if not name.startswith("randomized") else "--."
+        ax.loglog(tols, errs, style, lw=1.2 if style == "-o" else 0.8, ms=4, label=name)
+    ax.loglog(tols, tols, "k-", lw=2, label="error = tolerance")
+    ax.loglog(tols, 5 * tols, "k:", lw=1.5, label="5 x tolerance")
+    ax.set_xlabel("rtol = atol")
+    ax.set_ylabel("max |x - x_ref| over the run's nodes")
+    ax.set_title("pt2, error-controlled steps (dt = 1e-3 the largest step)")
+    ax.legend(fontsize=6.5, ncol=2)
+    ax.grid(True, which="major", alpha=0.3)
+    fig.savefig(ROOT / "docs" / "figures" / "adaptive-tolerance.png", dpi=130)
 
 
 if __name__ == "__main__":
