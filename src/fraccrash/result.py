@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import MappingProxyType
@@ -234,6 +235,33 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
 
 
 @dataclass(frozen=True)
+class Stepping:
+    """What the run's stepping did: how many steps, how long, and (error-controlled runs) the control."""
+
+    accepted: int
+    """Steps taken (grid intervals of the result)."""
+    rejected: int
+    """Steps redone shorter because their error estimate exceeded the tolerance (0 with fixed steps)."""
+    min_step: float
+    """Shortest step (event and grading nodes included)."""
+    max_step: float
+    """Longest step."""
+    rtol: float | None = None
+    """Relative tolerance; None: fixed steps."""
+    atol: float | None = None
+    """Absolute tolerance (dimensionless); None: fixed steps."""
+    error_estimate: float = float("nan")
+    """Sum of the accepted steps' local error estimates in x (it ignores how errors propagate; the error
+    actually achieved is measured in docs/numerics.md); NaN with fixed steps."""
+
+    def as_dict(self) -> dict:
+        """The record for summary.json (None for a missing estimate)."""
+        est = None if math.isnan(self.error_estimate) else self.error_estimate
+        return {"accepted": self.accepted, "rejected": self.rejected, "min_step": self.min_step,
+                "max_step": self.max_step, "rtol": self.rtol, "atol": self.atol, "error_estimate": est}
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """A simulation of one model by one scheme. All arrays are read-only and dimensionless."""
 
@@ -271,6 +299,8 @@ class SimulationResult:
     """The scheme's bound on energy created, relative to KE(0) (``Scheme.energy_tolerance``)."""
     plastic: Mapping[str, np.ndarray] | None = None
     """Plastic set p of each rod by rod name (y = y_ve + p, p never decreases); None: no slider."""
+    stepping: Stepping | None = None
+    """What the stepping did (:class:`Stepping`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -358,6 +388,8 @@ class SimulationResult:
                **self._plastic_summary(),
                "forces_final": self.forces_final, "energy": self.energy.final(),
                "invariants": self.invariants.as_dict()}
+        if self.stepping is not None:
+            out["stepping"] = self.stepping.as_dict()
         if self.units is not None:
             u = self.units
             out["si"] = {"mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g,

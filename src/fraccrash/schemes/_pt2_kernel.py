@@ -63,7 +63,14 @@ CF_N_DIRECT = 5     # nodes of a rod's history summed directly before it is comp
 CF_THETA = 6        # first graded step after a contact, relative to t_r
 CF_RATIO = 7        # ratio of the graded steps
 CF_KV_T = 8         # length of the algebraic grading after a fractional Kelvin-Voigt contact (0: none)
-N_CF = 9
+CF_RTOL = 9         # error-controlled stepping: relative and absolute tolerance (both 0: fixed steps)
+CF_ATOL = 10
+CF_WIN = 11         # history younger than this is summed directly, older is folded into the SOE modes (fixed: h)
+N_CF = 12
+# sp[:]: what an error-controlled run did (filled by the kernel)
+SP_REJECTED = 0     # rejected steps
+SP_ERR_X = 1        # sum of the accepted steps' local error estimates in x
+N_SP = 2
 # rp[i, :]: rod i's float parameters (filled by the wrapper) and state (the kernel's)
 RP_KIND = 0         # KIND_*
 RP_KA = 1           # order of the integral carried: alpha (Zener) or 1 - alpha (Kelvin-Voigt)
@@ -97,7 +104,8 @@ RP_GR_NEXT = 28     # the next graded node
 RP_AG_TC = 29       # algebraic grading t_c + T (k/M)^r of a fractional Kelvin-Voigt rod: t_c, r, T
 RP_AG_R = 30
 RP_AG_T = 31
-N_RP = 32
+RP_HU = 32          # the uniform step the weights RP_W2L..RP_W1R and SOE_EW2..SOE_P1 are for (fixed steps: h)
+N_RP = 33
 # ri[i, :]: rod i's integer state
 RI_ENGAGED = 0
 RI_START = 1        # node of the rod's first contact (its memory starts there)
@@ -216,8 +224,9 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     st = ri[i, RI_START]
     p = ri[i, RI_PIDX]
     K = ri[i, RI_K]
-    tolh = 1e-10 * h   # nominal steps k h - (k-1) h differ from h by rounding only
-    if use_soe and p == n - 1 and p > st and abs(tau - h) <= tolh and abs(t[n] - t[n - 1] - h) <= tolh:
+    hu = rp[i, RP_HU]
+    tolh = 1e-10 * hu   # nominal steps k h - (k-1) h differ from h by rounding only
+    if use_soe and p == n - 1 and p > st and abs(tau - hu) <= tolh and abs(t[n] - t[n - 1] - hu) <= tolh:
         ew2 = soe[SOE_EW2, i]
         U = soe[SOE_U, i]
         acc = 0.0
@@ -577,6 +586,31 @@ def _psi_of(c, s, x1, v1, tau, h, rp, wk, cand):
                 wk[WK_P, rc] - rp[rc, RP_P], rp[rc, RP_PDOT], rp[rc, RP_SLIP_STEP], tau, h)
 
 
+STEP_SAFETY = 0.9
+STEP_GROW = 5.0
+STEP_SHRINK = 0.2
+STEP_KEEP = 1.5
+"""An accepted step that could grow by less than this factor is kept as it is (its weights are reused)."""
+STEP_PER_UNIT_TIME = 1.0
+"""The local error in x allowed per unit (dimensionless) time, relative to the tolerance."""
+
+
+@njit(inline="always")
+def _step_error(tau, xn, x1, an, a1, rtol, atol):
+    """Error-controlled stepping: (err, le_x) for the tentative step of size tau from node n.
+
+    The mechanics are the trapezoidal rule for (x, v); its local error in x is tau^3 a' / 12, with a' taken
+    from the step itself, (a1 - an) / tau (an is the value right after node n, so the estimate never spans
+    an event at the step's start). ``err`` is le_x relative to STEP_PER_UNIT_TIME (atol + rtol |x|) tau: per
+    unit time, so that the global error (the sum of the local ones) is proportional to the tolerance; err <= 1
+    accepts the step, and since err ~ tau^2 the next step scales as err^(-1/2). The local error in v
+    (tau^3 a'' / 12) is not controlled: against a stiff rod it is large (a'' ~ (t - t_c)^(-1-alpha) after a
+    contact) but damped before it reaches x.
+    """
+    le_x = abs(a1 - an) * tau * tau / 12.0
+    return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
+
+
 @njit(inline="always")
 def _ag_node(tc, T, k, M, r):
     """Node k of the algebraically graded mesh tc + T (k/M)^r (see _kv_grade_start)."""
@@ -585,9 +619,11 @@ def _ag_node(tc, T, k, M, r):
 
 @njit(helper=True)
 def _init_uniform(h, rp, ri, soe):
-    """The weights of a nominal step h that every uniform step reuses: the product-trapezoidal weights
-    of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1)."""
+    """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
+    of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
+    Fixed steps: the nominal step, once; error-controlled steps: again whenever the step changes."""
     for i in range(rp.shape[0]):
+        rp[i, RP_HU] = h
         if rp[i, RP_NOMEM] != 0.0:
             continue
         ka = rp[i, RP_KA]
@@ -813,7 +849,7 @@ def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rp, ri,
 
 
 @njit
-def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod):
+def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod, sp):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
     Every array is allocated (zeros) by the caller, with the layouts named at the top of this module:
@@ -824,7 +860,13 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     Outputs up to the returned last index: ``nodes`` (N_ND, cap) t, x, v, a, q (q[n] the friction acting
     on [t_n, t_{n+1}]); ``rout`` (N_RO, rods, cap) the forces, their left limits at the nodes (they differ
     where a Kelvin-Voigt force jumps, at a contact or re-contact) and the plastic sets; ``phase``; the
-    events in ``ev_t``, ``ev_kind``, ``ev_rod``. Returns (last index, number of events, status).
+    events in ``ev_t``, ``ev_kind``, ``ev_rod``; ``sp`` (N_SP) what an error-controlled run did. Returns
+    (last index, number of events, status).
+
+    With cfg[CF_RTOL] or cfg[CF_ATOL] > 0 the step is error-controlled (``_step_error``): h is the first and
+    the largest step, a step whose error exceeds the tolerance is redone shorter, and the step after an
+    event starts from at most STEP_GROW times the step that ended at it. Otherwise the steps are the nominal
+    grid k h plus the event and grading nodes.
     """
     R = rp.shape[0]
     cap = nodes.shape[1]
@@ -834,6 +876,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     friction_mode = int(cfg[CF_FRICTION])
     use_soe = cfg[CF_USE_SOE] != 0.0
     n_direct = int(cfg[CF_N_DIRECT])
+    win = cfg[CF_WIN]
     t = nodes[ND_T]
     x = nodes[ND_X]
     v = nodes[ND_V]
@@ -859,6 +902,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     stuck = False
     status = ST_T_END
     tol_t = 1e-12 * h
+    rtol = cfg[CF_RTOL]
+    atol = cfg[CF_ATOL]
+    adaptive = rtol > 0.0 or atol > 0.0
+    tau_next = h          # error-controlled stepping: the next step to try
 
     n = 0
     v[0] = 1.0
@@ -884,11 +931,14 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             status = ST_NODE_OVERFLOW
             break
         # -- the step's end before events: the next nominal node, or an earlier engage_time or graded node --
-        k = math.floor(t[n] / h + 1e-9) + 1
-        target = k * h
-        if target - t[n] < 1e-9 * h:
-            target = (k + 1) * h
-        target = min(target, t_end)
+        if adaptive:
+            target = min(t[n] + tau_next, t_end)
+        else:
+            k = math.floor(t[n] / h + 1e-9) + 1
+            target = k * h
+            if target - t[n] < 1e-9 * h:
+                target = (k + 1) * h
+            target = min(target, t_end)
         for i in range(R):
             if ri[i, RI_ENGAGED] == 0 and not math.isnan(rp[i, RP_ENGAGE]) and rp[i, RP_ENGAGE] > t[n] + tol_t:
                 target = min(target, rp[i, RP_ENGAGE])
@@ -971,6 +1021,18 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             tau = best
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
+        if adaptive:
+            err, le_x = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
+            if err > 1.0 and tau > GRADE_FLOOR * h:
+                # rejected: nothing is committed; redo the step shorter
+                tau_next = tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err))
+                sp[SP_REJECTED] += 1.0
+                continue
+            sp[SP_ERR_X] += le_x
+            grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
+            prop = min(h, tau * grow)
+            if not (prop >= tau_next and prop < STEP_KEEP * tau_next):
+                tau_next = prop   # else keep the step: its uniform weights are computed (see _init_uniform)
         any_hit = False
         for c in range(nc):
             rc = max(cand[CA_ROD, c], 0)
@@ -1068,12 +1130,12 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             for i in range(R):
                 if ri[i, RI_ENGAGED] == 0 or rp[i, RP_NOMEM] != 0.0 or n1 - ri[i, RI_START] < n_direct:
                     continue
-                while ri[i, RI_PIDX] + 1 <= n1 and t[n1] - t[ri[i, RI_PIDX] + 1] >= h * (1.0 - 1e-9):
+                while ri[i, RI_PIDX] + 1 <= n1 and t[n1] - t[ri[i, RI_PIDX] + 1] >= win * (1.0 - 1e-9):
                     p = ri[i, RI_PIDX]
                     dtp = t[p + 1] - t[p]
                     g0 = mR[i, p]
                     g1 = mL[i, p + 1]
-                    if abs(dtp - h) <= 1e-10 * h:
+                    if abs(dtp - rp[i, RP_HU]) <= 1e-10 * rp[i, RP_HU]:
                         for l in range(ri[i, RI_K]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
                     else:
@@ -1096,6 +1158,9 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     rp[i, RP_UNRESOLVED] = 0.0
                 else:
                     rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
+        if adaptive and use_soe and tau_next != rp[0, RP_HU] and tau_next >= win:
+            # error-controlled steps: the next steps are tau_next long; their uniform weights, once
+            _init_uniform(tau_next, rp, ri, soe)
         n = n1
     if nev > ev_t.size:
         status = ST_EVENT_OVERFLOW
