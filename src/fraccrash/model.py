@@ -157,7 +157,7 @@ class Simulation:
 
     def __post_init__(self) -> None:
         t_end, dt = check_settings(self.t_end, self.dt)
-        from .schemes import get_scheme  # the registry's rule, named as this field
+        from .schemes import check_tolerance_support, get_scheme  # the registry's rules, named as these fields
 
         if self.scheme is not None:
             if not isinstance(self.scheme, str):
@@ -167,9 +167,7 @@ class Simulation:
             except InputError as exc:
                 raise InputError("simulation.scheme", exc.rule) from None
         tols = check_tolerances(self.rtol, self.atol, "simulation.")
-        if tols is not None and not get_scheme(self.scheme).supports_tolerance:
-            raise InputError("simulation.rtol", f"scheme {self.scheme!r} has fixed steps only; use scheme 'pt2' "
-                             "for error-controlled stepping, or remove rtol/atol")
+        check_tolerance_support(get_scheme(self.scheme), None if tols is None else "simulation.rtol")
         object.__setattr__(self, "t_end", t_end)
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "rtol", None if tols is None else tols[0])

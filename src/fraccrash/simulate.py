@@ -8,7 +8,7 @@ from .errors import InputError
 from .events import classify
 from .model import Model, Simulation, check_tolerances
 from .result import SimulationResult, Stepping, phase_labels
-from .schemes import Scheme, check_slider_support, get_scheme
+from .schemes import Scheme, check_slider_support, check_tolerance_support, get_scheme
 
 
 def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
@@ -50,11 +50,11 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     check_slider_support(method, [r.name for r in model.rods if r.has_slider])
     tols = check_tolerances(rtol, atol)
+    field = None if tols is None else "rtol"
     if tols is None and sim.rtol is not None:
         tols = (sim.rtol, sim.atol)
-    if tols is not None and not method.supports_tolerance:
-        raise InputError("rtol", f"scheme {method.name!r} has fixed steps only; use scheme 'pt2' (the default) "
-                         "for error-controlled stepping, or give no rtol/atol")
+        field = "simulation.rtol"
+    check_tolerance_support(method, field)
     if tols is None:
         raw = method.integrate(model, settings.dt, settings.t_end)
     else:

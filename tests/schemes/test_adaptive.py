@@ -151,6 +151,28 @@ def test_cli_tolerances(tmp_path, capsys):
         assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.parametrize("command", [
+    ["simulate", "MODEL"],
+    ["atlas", "MODEL", "--vary", "friction.mu=0:1:3"],
+    ["fit", "--model", "MODEL", "--data", "paper:table2", "--free", "friction.mu", "--starts", "1"],
+])
+def test_a_model_files_tolerance_with_a_fixed_step_scheme_is_refused_before_any_work(tmp_path, capsys, command):
+    """A model file asking for error-controlled steps, run with ``--scheme gl``: every command that simulates
+    refuses it up front, naming the file's field (not a flag the user did not give); the atlas used to
+    compute every point as inadmissible instead."""
+    from fraccrash.cli import main
+
+    text = (ROOT / "examples" / "paper-two-rod-fractional.toml").read_text()
+    model = tmp_path / "model.toml"
+    model.write_text(text.replace("dt = 1e-4", "dt = 1e-4\nrtol = 1e-6", 1))
+    assert "rtol = 1e-6" in model.read_text()
+    argv = [str(model) if a == "MODEL" else a for a in command] + ["--scheme", "gl", "--out", str(tmp_path / "out")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fraccrash: error: simulation.rtol: scheme 'gl' has fixed steps")
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("seed", range(48))
 def test_randomized_models_same_events_as_fixed_steps(seed):
     # the adaptive path (rtol = 1e-8) against fixed steps dt/4 on the whole randomized set: the same impact

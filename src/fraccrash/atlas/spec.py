@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..events import EventKind
 from ..model import Model, Simulation, available_memory, check_run_memory, format_bytes
-from ..schemes import DEFAULT_SCHEME, check_slider_support, get_scheme
+from ..schemes import DEFAULT_SCHEME, check_slider_support, check_tolerance_support, get_scheme
 from ..simulate import simulate
 from .store import FORMAT
 
@@ -242,6 +242,7 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     name = method.name
     check_slider_support(method, [r.name for r in model.rods if r.has_slider]
                          + [n.split(".")[0] for n in names if n.endswith(".yield_force")])
+    check_tolerance_support(method, None if sim.rtol is None else "simulation.rtol")
     size = math.prod(a.count for a in axes)
     need = size * _ROW_BYTES * (len(model.rods) * 2 + 12 + len(axes))
     have = available_memory()

@@ -168,3 +168,24 @@ def check_slider_support(scheme: Scheme, yielding: Sequence[str]) -> None:
     if yielding and not scheme.supports_slider:
         raise InputError(f"{yielding[0]}.yield_force", f"scheme {scheme.name!r} has no plastic slider; use scheme "
                          "'pt2' (the default) or 'gl' for rods that yield, or remove yield_force")
+
+
+def check_tolerance_support(scheme: Scheme, field: str | None) -> None:
+    """Refuse error-controlled stepping (contract item 9) for a scheme with fixed steps only, before any run.
+
+    Parameters
+    ----------
+    scheme
+        The scheme that would run.
+    field
+        Where the tolerance was given (``rtol`` for an argument, ``simulation.rtol`` for a model's
+        setting), or None when no tolerance was given (nothing to check).
+
+    Returns
+    -------
+    None
+        Raises :class:`~fraccrash.errors.InputError` naming ``field`` instead.
+    """
+    if field is not None and not scheme.supports_tolerance:
+        raise InputError(field, f"scheme {scheme.name!r} has fixed steps only; use scheme 'pt2' (the default) for "
+                         "error-controlled stepping, or give no rtol/atol")
