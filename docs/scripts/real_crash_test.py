@@ -76,6 +76,11 @@ def main() -> None:
         alphas = ", ".join(f"{a:.3f}" for a in row["alpha"])
         print(f"| {row['model']} | {row['k']} | {row['rmse_m_s']:.4f} | {row['aicc']:.1f} | {row['delta_aicc']:.1f} | "
               f"{row['mu']:.3g} | {alphas} |")
+    for fitted in comp.fits:
+        if fitted.law == "fractional-zener":
+            se = fitted.result.stderr
+            print(f"{fitted.name}: " + ", ".join(f"{k} = {fitted.result.params[k]:.3f} ± {se.get(k, float('nan')):.2g}"
+                                                 for k in fitted.result.free if k.endswith(".alpha")))
     best = comp.best
     print(f"best: {best.name}")
     for name, value in best.result.as_dict()["si"]["params"].items():

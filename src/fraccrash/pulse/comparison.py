@@ -26,7 +26,9 @@ RMSE and AICc compare (AICc = n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), :func:`fraccra
 ``seed``); starting values from the metrics: eps = (v0^2 / g / C_max)^2 (the linear spring that stops
 the car within C_max; split between two rods), tau_x = 0.01, tau_f = tau_x / 10, alpha = 0.7, the
 second rod's engagement at t_m / 2, mu = 0.3. eps is bounded in [1e-2, 1e6] (the default [1e-3, 1e3]
-of the fits is too narrow for a stiff car front).
+of the fits is too narrow for a stiff car front). Every Zener candidate also starts from the best fit done
+before it of a model it nests (as many rods, standard before fractional Zener, no sliders before sliders, a
+tighter friction rule), so a richer model never ends above a simpler one it contains.
 """
 
 from __future__ import annotations
@@ -207,7 +209,7 @@ _MU_RULES = ("mu = 0", "mu <= 1", "mu free")
 
 def _nested_starts(done: dict, rods: int, slide: bool, mu: str, free: list[str], dt: float,
                    t_end: float) -> list[dict]:
-    """Extra starting points of a :data:`FRACTIONAL_SLIDER_CANDIDATES` fit: of the fits done so far of models it
+    """Extra starting points of a Zener candidate's fit: of the fits done so far of models it
     nests (as many rods, standard or fractional Zener rods, the same or a tighter friction rule, sliders only if
     it has them), the best one with sliders and the best one without, so that it never ends above them. A fit
     without sliders enters with each rod's yield force at that rod's peak force in the fit and no hardening
@@ -260,8 +262,10 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
         model, free = _start(rods, law, eps0, t_engage, t_last, dt)
         model, free, extra = _slider_start(model, free, rods, slide, mu, f_mean, eps0)
         bounds = {f"r{j}.eps": EPS_BOUNDS for j in range(1, rods + 1)} | extra
-        nested = (_nested_starts(done, rods, slide, mu, free, dt, t_last)
-                  if (name, rods, law, slide, mu) in FRACTIONAL_SLIDER_CANDIDATES else [])
+        # every Zener candidate also starts from the best fit done so far of a model it nests (as many rods,
+        # standard before fractional Zener, sliders and looser friction only if it has them), so a richer
+        # model never ends above a simpler one it contains
+        nested = _nested_starts(done, rods, slide, mu, free, dt, t_last) if law != "kelvin-voigt" else []
         t0 = time.perf_counter()
         r = fit(model, data, free, dt=dt, bounds=bounds, starts=starts, seed=seed, extra_starts=nested)
         done[(rods, law, slide, mu)] = r
