@@ -173,6 +173,43 @@ def test_a_model_files_tolerance_with_a_fixed_step_scheme_is_refused_before_any_
     assert not (tmp_path / "out").exists()
 
 
+def test_atlas_and_fit_take_tolerances_and_never_mix_them_with_fixed_steps(tmp_path, capsys):
+    """--rtol on the atlas and the fit: the atlas's scripts agree with fixed steps on a small grid, its manifest
+    records the tolerances, and a resume with other (or no) tolerances is refused, as is a fixed-step scheme;
+    the fit writes its tolerances into fitted.toml, so simulating that file gives the fitted curve."""
+    import csv
+    import json
+
+    from fraccrash.cli import main
+
+    model = str(ROOT / "examples" / "paper-two-rod-fractional.toml")
+    atlas = ["atlas", model, "--vary", "friction.mu=0:5:6", "--no-progress"]
+    assert main([*atlas, "--rtol", "1e-8", "--out", str(tmp_path / "a")]) == 0
+    assert main([*atlas, "--out", str(tmp_path / "fixed")]) == 0
+    manifest = json.loads((tmp_path / "a" / "manifest.json").read_text())
+    assert (manifest["rtol"], manifest["atol"]) == (1e-8, 1e-8)
+    assert "rtol" not in json.loads((tmp_path / "fixed" / "manifest.json").read_text())
+
+    def scripts(d):
+        with open(tmp_path / d / "atlas.csv", newline="") as fh:
+            return [(r["friction.mu"], r["script"]) for r in csv.DictReader(fh)]
+
+    assert scripts("a") == scripts("fixed")
+    capsys.readouterr()
+    before = (tmp_path / "a" / "atlas.csv").read_bytes()
+    for extra in ([], ["--rtol", "1e-9"], ["--rtol", "1e-8", "--scheme", "gl"]):
+        assert main([*atlas, *extra, "--out", str(tmp_path / "a")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and ("rtol, atol differ" in err[0] or "--rtol: scheme 'gl'" in err[0]), err
+    assert (tmp_path / "a" / "atlas.csv").read_bytes() == before
+    fit = ["fit", "--model", model, "--data", "paper:table2", "--free", "friction.mu", "--starts", "1"]
+    assert main([*fit, "--rtol", "1e-8", "--out", str(tmp_path / "f")]) == 0
+    fitted = load_model(tmp_path / "f" / "fitted.toml")
+    assert (fitted.simulation.rtol, fitted.simulation.atol) == (1e-8, 1e-8)
+    assert main([*fit, "--rtol", "1e-8", "--scheme", "gl", "--out", str(tmp_path / "g")]) == 2
+    assert not (tmp_path / "g").exists()
+
+
 @pytest.mark.parametrize("seed", range(48))
 def test_randomized_models_same_events_as_fixed_steps(seed):
     # the adaptive path (rtol = 1e-8) against fixed steps dt/4 on the whole randomized set: the same impact

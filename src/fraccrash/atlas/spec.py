@@ -175,12 +175,17 @@ class AtlasSpec:
         """The run's identity as stored in ``manifest.json``: resuming requires an equal one.
 
         The model enters by its rods and friction only; dt, t_end and the scheme are entries of their own,
-        so that giving t_end (say) on the command line or in the model file makes no difference.
+        so that giving t_end (say) on the command line or in the model file makes no difference. An atlas
+        with error-controlled steps (the model's ``simulation.rtol``) also records rtol and atol, so its rows
+        never mix with fixed-step ones (a fixed-step manifest has no such entries, as before they existed).
         """
         model = {"rods": [dataclasses.asdict(r) for r in self.model.rods],
                  "friction": dataclasses.asdict(self.model.friction)}
-        return {"format": FORMAT, "model": model, "axes": [a.as_dict() for a in self.axes],
-                "scheme": self.scheme, "dt": self.dt, "t_end": self.t_end, "columns": self.columns()}
+        out = {"format": FORMAT, "model": model, "axes": [a.as_dict() for a in self.axes],
+               "scheme": self.scheme, "dt": self.dt, "t_end": self.t_end}
+        if self.model.simulation.rtol is not None:
+            out |= {"rtol": self.model.simulation.rtol, "atol": self.model.simulation.atol}
+        return out | {"columns": self.columns()}
 
 
 def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (), *, scheme: str | None = None,

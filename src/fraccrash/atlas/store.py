@@ -106,11 +106,12 @@ class AtlasStore:
         wanted = self._wanted_manifest()
         if not isinstance(stored, dict) or stored.get("format") != FORMAT:
             raise InputError("out", f"{mpath} is not a {FORMAT} manifest")
-        diff = [k for k in wanted if k not in ("format", "fraccrash") and stored.get(k) != wanted[k]]
+        keys = list(wanted) + [k for k in stored if k not in wanted]   # an entry on one side only differs too
+        diff = [k for k in keys if k not in ("format", "fraccrash") and stored.get(k) != wanted.get(k)]
         if diff:
             raise InputError("out", f"{d} holds an atlas made with different arguments ({', '.join(diff)} "
-                                      "differ); resuming needs the same model, `vary`, `log`, `scheme`, `dt` "
-                                      "and `t_end`: use another directory or delete this one")
+                                      "differ); resuming needs the same model, `vary`, `log`, `scheme`, `dt`, "
+                                      "`t_end` and tolerances: use another directory or delete this one")
 
     def open(self) -> None:
         """Create or reopen the directory, take the lock and load the rows already on disk."""

@@ -213,6 +213,31 @@ def add_run_options(p) -> None:
                    "(overrides the model file)")
 
 
+def add_tolerance_options(p) -> None:
+    """--rtol and --atol: error-controlled steps (scheme pt2) instead of the fixed step --dt."""
+    p.add_argument("--rtol", type=float, help="relative tolerance: error-controlled steps (scheme pt2), --dt "
+                   "the first and largest step (overrides the model file; --atol defaults to it)")
+    p.add_argument("--atol", type=float, help="absolute tolerance, dimensionless (x in the model's length "
+                   "unit; --rtol defaults to it)")
+
+
+def tolerance_overrides(args, model, scheme: str | None):
+    """The model with --rtol / --atol as its ``[simulation] rtol / atol`` (checked, and refused for a scheme
+    with fixed steps only, before any work); the model unchanged without them."""
+    import dataclasses
+
+    from ..model import check_tolerances
+    from ..schemes import check_tolerance_support, get_scheme
+
+    tols = check_tolerances(args.rtol, args.atol)
+    if tols is None:
+        return model
+    name = scheme if scheme is not None else model.simulation.scheme
+    check_tolerance_support(get_scheme(name), "rtol")
+    sim = dataclasses.replace(model.simulation, scheme=name, rtol=tols[0], atol=tols[1])
+    return dataclasses.replace(model, simulation=sim)
+
+
 def time_unit(model) -> str:
     """' s' for SI models, '' for dimensionless ones (appended to times in messages)."""
     return " s" if model.units is not None else ""

@@ -32,9 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786 (needs fraccrash[dask])")
     p.add_argument("--out", required=True, help="output directory (created; an existing one is resumed)")
-    from ._output import add_run_options
+    from ._output import add_run_options, add_tolerance_options
 
     add_run_options(p)
+    add_tolerance_options(p)
     p.add_argument("--batch-size", type=int, metavar="K", help="grid points per task (default: automatic, <= 128)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from ..atlas import AtlasStore, make_spec, run_atlas
     from ..executor import check_scheduler_address, make_executor
     from ._output import (check_scheme, announce_compilation, check_out_dir, figure_bytes, positive_int, run_overrides,
-                          warm_up, write_outputs, wrote)
+                          tolerance_overrides, warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
     # Everything that can be wrong with the input is checked before DIR is touched.
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         check_scheduler_address(args.scheduler, probe_timeout=None)  # the form, before the model is read
     model = load_model(args.model)
     check_scheme(args.scheme)
+    model = tolerance_overrides(args, model, args.scheme)
     dt, t_end = run_overrides(args, model)
     spec = make_spec(model, args.vary, args.log, scheme=args.scheme, dt=dt, t_end=t_end)
     AtlasStore(out, spec).check()

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ._names import QUANTITIES
+from ._output import add_tolerance_options
 
 if TYPE_CHECKING:  # the numerical machinery is imported when the command runs, not for --help
     from ..data import Dataset
@@ -48,6 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scheme", default="pt2", help="scheme (default pt2; paper snaps engage_time to the grid)")
     p.add_argument("--dt", type=float, help="time step, in the model file's units: s for SI files (default: "
                    "the model file's)")
+    add_tolerance_options(p)
     p.add_argument("--profile", action="store_true", help="add a profile likelihood per free parameter")
     p.add_argument("--out", default="out/fit", help="output directory (default out/fit)")
     g = p.add_argument_group("crash-test pulses (--data is a pulse file)")
@@ -167,14 +169,14 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting.fit import fit_figure
     from ..modelfile import dump_model, load_model
     from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
-                          positive_int, run_overrides, write_outputs, wrote)
+                          positive_int, run_overrides, tolerance_overrides, write_outputs, wrote)
     from ._progress import ProgressBar
 
     out = check_out_dir(args.out, OUTPUTS, "fit")
     check_seed(args.seed)
     positive_int("--starts", args.starts)
     check_scheme(args.scheme)
-    model = load_model(args.model)
+    model = tolerance_overrides(args, load_model(args.model), args.scheme)
     free = [s.strip() for s in args.free.split(",") if s.strip()]
     if not free:
         raise InputError("--free", "give at least one parameter name")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._output import add_run_options
+from ._output import add_run_options, add_tolerance_options
 
 OUTPUTS = ("trajectory.csv", "summary.json", "trajectory.png", "metrics.json")
 """The files this command owns in --out (metrics.json for SI models only)."""
@@ -19,10 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model", help="model file (TOML)")
     p.add_argument("--out", required=True, help="output directory (created)")
     add_run_options(p)
-    p.add_argument("--rtol", type=float, help="relative tolerance: error-controlled steps (scheme pt2), --dt "
-                   "the first and largest step (overrides the model file; --atol defaults to it)")
-    p.add_argument("--atol", type=float, help="absolute tolerance, dimensionless (x in the model's length "
-                   "unit; --rtol defaults to it)")
+    add_tolerance_options(p)
     p.set_defaults(func=run)
 
 
