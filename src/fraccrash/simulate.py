@@ -33,9 +33,10 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
         Final time (dimensionless); None: the model file's.
     rtol, atol
         Error-controlled stepping (scheme ``pt2``): the step is chosen so that each step's local error
-        estimate in x and v, per unit time, stays below ``atol + rtol |x|`` (``|v|``); ``dt`` is then the
-        first and the largest step. Given one, the other defaults to the same value; neither: the model
-        file's (``[simulation] rtol / atol``), else fixed steps.
+        estimate in x, per unit time, stays below ``atol + rtol |x|`` (the error in v is not controlled:
+        see docs/numerics.md); ``dt`` is then the first and the largest step. Given one, the other
+        defaults to the same value; neither: the model file's (``[simulation] rtol / atol``), else fixed
+        steps.
 
     Returns
     -------

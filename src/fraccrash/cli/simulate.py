@@ -25,21 +25,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..plotting import simulation as plots
-    from ..model import check_tolerances
     from ..modelfile import load_model
     from ..simulate import simulate
     from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, csv_bytes,
-                          figure_bytes, json_bytes, run_overrides, write_outputs, wrote)
+                          figure_bytes, json_bytes, run_overrides, tolerance_overrides, write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "simulate")
     model = load_model(args.model)
     check_scheme(args.scheme)
-    check_tolerances(args.rtol, args.atol)
+    model = tolerance_overrides(args, model, args.scheme)
     rods = len(model.rods)
     columns = (7 + rods) + ((5 + rods) if model.units is not None else 0)  # trajectory.csv
     dt, t_end = run_overrides(args, model, text_columns=columns)
     announce_compilation()
-    result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end, rtol=args.rtol, atol=args.atol)
+    result = simulate(model, scheme=args.scheme, dt=dt, t_end=t_end)
     check_finite_result(result, model)
     for violation in result.invariants.violations:   # also in summary.json and result.message
         print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)
