@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -34,19 +33,11 @@ from fraccrash.model import Model, Rod, Simulation  # noqa: E402 (after the sys.
 from fraccrash.schemes.gl import run_gl_family  # noqa: E402 (after the sys.path line)
 from fraccrash.schemes.pt2 import integrate_pt2  # noqa: E402 (after the sys.path line)
 
+from bench_simulate import median_time  # noqa: E402 (this directory is on sys.path when the script runs)
+
 ALPHA, TAU_X, TAU_F, EPS = 0.328, 36.696, 0.103, 1.0
 T_OBS = 0.046
 T_EXP = np.array([0.0, 0.015, 0.030, 0.040, 0.046, 0.052, 0.058, 0.065, 0.070, 0.077, 0.091, 0.111, 0.131, 0.151])
-
-
-def median_time(fn, repeat: int) -> float:
-    fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def repeats_for(seconds: float) -> int:

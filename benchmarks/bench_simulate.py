@@ -24,7 +24,10 @@ from references.paper_transcription import numpy_paper  # noqa: E402
 MODEL = Path(__file__).resolve().parents[1] / "examples" / "paper-two-rod-fractional.toml"
 
 
-def median_time(fn, repeat):
+def median_time(fn, repeat: int) -> float:
+    """Median wall time of ``repeat`` calls of ``fn``, after one untimed call (compilation, caches).
+    The other benchmarks import it from here (this directory is on sys.path when a script runs)."""
+    fn()
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import statistics
-import time
 
 import numpy as np
 
 from fraccrash.model import Friction, Model, Rod, Simulation
 from fraccrash.simulate import simulate
+
+from bench_simulate import median_time  # this directory is on sys.path when the script runs
 
 T_END = 0.151
 
@@ -40,16 +40,6 @@ def models() -> tuple[Model, Model]:
     sliders = dataclasses.replace(plain, rods=(dataclasses.replace(long, yield_force=2.5, hardening=20.0),
                                                dataclasses.replace(short, yield_force=30.0, hardening=0.0)))
     return plain, sliders
-
-
-def median_time(fn, repeat: int) -> float:
-    fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def main() -> None:
