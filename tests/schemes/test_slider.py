@@ -98,13 +98,16 @@ MODELS_NO_SLIDER = {
 }
 
 
+@pytest.mark.parametrize("dt", [2e-4, 2e-5])
 @pytest.mark.parametrize("scheme", ["pt2", "gl"])
 @pytest.mark.parametrize("name", sorted(MODELS_NO_SLIDER))
-def test_infinite_yield_force_is_today_bit_for_bit(name, scheme):
+def test_infinite_yield_force_is_today_bit_for_bit(name, scheme, dt):
+    """dt = 2e-5 is below the fractional short rod's t_r = 6.2e-5: a slider that could yield in that rod's
+    contact layer would get the dt-scaled graded steps, one that cannot (f_y = 1e300) keeps today's."""
     import dataclasses
 
     rods = MODELS_NO_SLIDER[name]
-    base = Model(rods=rods, friction=Friction(0.8, "after-approach"), simulation=Simulation(0.151, 2e-4))
+    base = Model(rods=rods, friction=Friction(0.8, "after-approach"), simulation=Simulation(0.151, dt))
     huge = dataclasses.replace(base, rods=tuple(dataclasses.replace(r, yield_force=1e300, hardening=0.0)
                                                 for r in rods))
     a, b = simulate(base, scheme=scheme), simulate(huge, scheme=scheme)
@@ -215,3 +218,107 @@ def test_random_models_with_sliders_keep_the_invariants(seed):
         assert abs(r.energy.residual[-1]) < 1e-9
         if r.plastic is not None:
             assert all(np.all(np.diff(p) >= 0.0) for p in r.plastic.values())
+
+
+# A stiff rod (t_r = tau_f^(1/alpha) = 5e-5 ... 6.2e-5, above dt) that yields inside its contact layer,
+# 0.65 - 0.85 t_r after its contact: the paper's fractional two-rod model with sliders (benchmarks/bench_slider.py),
+# its short rod as there (alpha = 0.95) or with alpha = 0.8 / 1 and t_r = 5e-5 (f_y about the force it has
+# 0.8 t_r after its contact without a slider); "all-alpha-1" has both rods at alpha = 1, for the hybrid reference.
+STIFF_YIELD = {"alpha-0.95": (0.328, 0.95, 1e-4, 30.0), "alpha-0.8": (0.328, 0.8, 5e-5 ** 0.8, 6.36),
+               "alpha-1": (0.328, 1.0, 5e-5, 49.3), "all-alpha-1": (1.0, 1.0, 5e-5, 49.3)}
+
+
+def _stiff_yield_model(name):
+    alpha_long, alpha, tau_f, fy = STIFF_YIELD[name]
+    return Model(rods=(Rod("long", alpha_long, 36.696, 0.103, 1.0, gap=0.0, yield_force=2.5, hardening=20.0),
+                       Rod("short", alpha, 98.373, tau_f, 1.0, engage_time=0.046, yield_force=fy, hardening=0.0)),
+                 friction=Friction(0.5, "after-approach"), simulation=Simulation(0.151, 1e-4))
+
+
+@pytest.mark.parametrize("name", sorted(STIFF_YIELD))
+def test_stiff_rod_yielding_in_its_contact_layer_converges_at_order_two(name):
+    """dt between 0.16 t_r and 0.8 t_r: the graded steps after the contact scale with dt, so x, the short
+    rod's yield and yield-end times and its plastic set converge at order ~2 (measured slopes 1.76-1.90;
+    with steps graded from 0.1 t_r whatever dt, they levelled off at 8e-8, slopes 0.03-0.12). Reference:
+    the independent hybrid solution when every rod has alpha = 1, else the same scheme at dt = 1.25e-6
+    (no other scheme reaches 1e-9 for alpha < 1)."""
+    model = _stiff_yield_model(name)
+    exact = name == "all-alpha-1"
+    ref = simulate(model, dt=1.25e-6)
+    t_r = model.rods[1].tau_f ** (1.0 / model.rods[1].alpha)
+    t_c = ref.event_time("contact", "short")
+
+    def times(r):
+        return r.event_time("yield", "short"), r.event_time("yield-end", "short")
+
+    dts = [4e-5, 2e-5, 1e-5]
+    errs = []
+    for dt in dts:
+        r = simulate(model, dt=dt)
+        assert r.invariants.ok and [e.kind for e in r.events] == [e.kind for e in ref.events]
+        if exact:
+            h = solve(ref_rods(model), 0.5, "after-approach", 0.151, t_eval=np.array(r.t))
+            mine = [(e.kind.value, model.rods.index(next(q for q in model.rods if q.name == e.rod)))
+                    for e in r.events if e.rod is not None]
+            assert mine == [(k, i) for _, k, i in h.events if i is not None]
+            x_ref = h.x
+            t_ref = [next(t for t, k, i in h.events if k == kind and i == 1) for kind in ("yield", "yield-end")]
+            p_ref = float(h.p[1][-1])
+        else:
+            x_ref, t_ref, p_ref = np.interp(r.t, ref.t, ref.x), times(ref), float(ref.plastic["short"][-1])
+        assert 0.0 < t_ref[0] - t_c < t_r
+        errs.append([float(np.max(np.abs(r.x - x_ref))), *(abs(a - b) for a, b in zip(times(r), t_ref)),
+                     abs(float(r.plastic["short"][-1]) - p_ref)])
+    for k, what in enumerate(("x", "yield time", "yield-end time", "plastic set")):
+        e = [row[k] for row in errs]
+        assert _slope(dts, e) > 1.7, (what, e)
+    assert errs[-1][0] < 6e-9
+
+
+def _layer_starts(r, rod):
+    """Times at which a layer of ``rod`` starts: its contacts and re-contacts, and friction switches."""
+    return [e.t for e in r.events if (e.rod == rod and e.kind.value in ("contact", "recontact"))
+            or e.kind.value == "approach-end"]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_yield_in_a_stiff_contact_layer_is_always_finely_graded(seed):
+    """The dt-scaled grading is chosen where a layer starts by a bound on the force the layer can reach
+    (glassy modulus times the compression it can gain); the bound must not miss a yield. Random two-rod
+    models with a stiff second rod (dt < t_r < 20 dt) and a yield force between 0.2 and 1.5 times the force
+    that rod has 3 t_r after its contact without a slider: whenever it yields or stops yielding within 3 t_r of
+    the start of one of its layers (contact, re-contact, friction switch), that layer's first step is theta dt
+    = 0.1 dt if t_r < dt / theta (else the steps there are dt: no layer is graded). (The draws reach contact
+    layers only: at the block's stop these stiff rods are far below their peak force.)"""
+    import dataclasses
+
+    rng = np.random.default_rng(900 + seed)
+    dt = 1e-5
+    hits = 0
+    for _ in range(6):
+        alpha = rng.uniform(0.6, 1.0)
+        t_r = dt * rng.uniform(1.5, 20.0)
+        tau_f = t_r ** alpha
+        probe = Model(rods=(Rod("long", rng.uniform(0.3, 1.0), 36.7, 0.1, 1.0, gap=0.0),
+                            Rod("short", alpha, tau_f * rng.uniform(20.0, 2e4), tau_f, rng.uniform(0.2, 5.0),
+                                engage_time=0.02)),
+                      friction=Friction(rng.uniform(0.2, 2.0), "after-approach"), simulation=Simulation(0.12, dt))
+        free = simulate(probe)
+        fy = float(np.interp(0.02 + 3 * t_r, free.t, free.forces["short"])) * rng.uniform(0.2, 1.5)
+        if not fy > 0.0:
+            continue
+        short = dataclasses.replace(probe.rods[1], yield_force=fy, hardening=0.0)
+        r = simulate(dataclasses.replace(probe, rods=(probe.rods[0], short)))
+        assert r.invariants.ok
+        starts = _layer_starts(r, "short")
+        for e in r.events:
+            if e.rod != "short" or e.kind.value not in ("yield", "yield-end"):
+                continue
+            before = [s for s in starts if s <= e.t]
+            if not before or e.t - before[-1] >= 3 * t_r:
+                continue
+            hits += 1
+            n = int(np.searchsorted(r.t, before[-1]))
+            first = 0.1 * dt if t_r < 10 * dt else dt
+            assert r.t[n] == before[-1] and r.t[n + 1] - r.t[n] == pytest.approx(first, rel=1e-9), (e, t_r, fy)
+    assert hits > 0

@@ -105,7 +105,8 @@ RP_AG_TC = 29       # algebraic grading t_c + T (k/M)^r of a fractional Kelvin-V
 RP_AG_R = 30
 RP_AG_T = 31
 RP_HU = 32          # the uniform step the weights RP_W2L..RP_W1R and SOE_EW2..SOE_P1 are for (fixed steps: h)
-N_RP = 33
+RP_GR_RATIO = 33    # ratio of the current layer's graded steps (see _grade_layer)
+N_RP = 34
 # ri[i, :]: rod i's integer state
 RI_ENGAGED = 0
 RI_START = 1        # node of the rod's first contact (its memory starts there)
@@ -507,16 +508,53 @@ def _kv_grade_start(i, tc, h, t_end, kv_t, rp, ri):
 
 
 @njit(helper=True)
-def _grade_layer(i, n1, tn, h, theta, unresolved, rp, ri):
+def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
+    """Can rod i's slider reach its yield force f_y + H p inside the layer that starts at node n (its force
+    f there)? Asked only where the layer would be graded from theta t_r and dt does not resolve it
+    (theta t_r < h < t_r): there those steps do not shrink with h. The layer lasts about L = 3 t_r (the fine
+    grading of _grade_layer: (1 - theta) / (ratio - 1) t_r); over it the compression grows by at most
+    dy = 2 L (|v_n| + L (|a_n| + 2 mu)) (twice the estimate with the acceleration at n, or after a friction
+    flip, held), and a Zener rod's force by at most its glassy modulus G(0) = eps max(1, tau_x / tau_f) times
+    that (its relaxation modulus decreases from G(0)). This ignores the recovery of an earlier unloading,
+    which can raise the force after a re-contact or a friction switch. A Kelvin-Voigt rod has no glassy
+    modulus: always."""
+    if ri[i, RI_HAS_SL] == 0:
+        return False
+    trel = rp[i, RP_TREL]
+    if not (trel > h and cfg[CF_THETA] * trel < h):
+        return False
+    if rp[i, RP_KIND] != KIND_ZENER:
+        return True
+    L = 3.0 * trel
+    dy = 2.0 * L * (abs(nodes[ND_V, n]) + L * (abs(nodes[ND_A, n]) + 2.0 * cfg[CF_MU]))
+    g0 = rp[i, RP_EPS] * max(1.0, rp[i, RP_TAU_X] / rp[i, RP_TAU_F])
+    return f + g0 * dy >= rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]
+
+
+@njit(helper=True)
+def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     """Start the geometric grading at node n1 (time tn) for a stiff rod i (theta t_r < h): steps from
     max(theta t_r, GRADE_FLOOR h), growing by the grading ratio to h (see _advance_grading). With
     ``unresolved`` (a contact or re-contact) a Zener rod whose layer no step resolves starts with an
-    L-stable step (RP_UNRESOLVED, see _history)."""
+    L-stable step (RP_UNRESOLVED, see _history).
+
+    ``fine`` (a slider rod that may yield in the layer, see _yield_in_layer; then h < t_r): the steps scale
+    with h instead, from theta h with ratio 1 + (ratio - 1) h / t_r, over the same ~3 t_r. A yield inside
+    the layer turns the layer's error into a plastic set that stays, so it must fall with h: with the
+    t_r-scaled steps it does not (measured on bench_slider's model, docs/permanent-crush.md)."""
+    theta = cfg[CF_THETA]
     trel = rp[i, RP_TREL]
+    if fine:
+        ri[i, RI_GR_ON] = 1
+        rp[i, RP_GR_STEP] = theta * h
+        rp[i, RP_GR_RATIO] = 1.0 + (cfg[CF_RATIO] - 1.0) * h / trel
+        rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
+        return
     if not (trel >= 0.0 and theta * trel < h):
         return
     ri[i, RI_GR_ON] = 1
     rp[i, RP_GR_STEP] = max(theta * trel, GRADE_FLOOR * h)
+    rp[i, RP_GR_RATIO] = cfg[CF_RATIO]
     rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
     if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:
         rp[i, RP_UNRESOLVED] = n1 + 1.0
@@ -679,7 +717,7 @@ def _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev
     if ri[i, RI_KV_FRAC] != 0:
         _kv_grade_start(i, tn, h, cfg[CF_T_END], cfg[CF_KV_T], rp, ri)
     if grade:
-        _grade_layer(i, n, tn, h, cfg[CF_THETA], True, rp, ri)
+        _grade_layer(i, n, tn, h, cfg, True, _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri), rp, ri)
     return nev
 
 
@@ -707,7 +745,7 @@ def _recontact(i, n1, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev)
             rout[RO_F, i, n1] = f
         elif ri[i, RI_KV_FRAC] != 0:
             _kv_grade_start(i, tn, h, cfg[CF_T_END], cfg[CF_KV_T], rp, ri)
-    _grade_layer(i, n1, tn, h, cfg[CF_THETA], True, rp, ri)
+    _grade_layer(i, n1, tn, h, cfg, True, _yield_in_layer(i, n1, h, rout[RO_F, i, n1], cfg, nodes, rp, ri), rp, ri)
     return nev
 
 
@@ -807,7 +845,8 @@ def _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_r
 
 
 @njit(helper=True)
-def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rp, ri, ev_t, ev_kind, ev_rod, nev):
+def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rout, rp, ri, ev_t, ev_kind, ev_rod,
+          nev):
     """The block stops at node n1 (rods' total force F there): the approach ends at the first stop after a
     contact (and after-approach friction switches on); with friction on and |F| <= mu it is captured
     (or, before any contact, stays at rest), else it slips in the direction of -F. Returns (event count,
@@ -844,7 +883,8 @@ def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rp, ri,
         # follows within t_r; resolve that layer like a contact
         for i in range(rp.shape[0]):
             if ri[i, RI_ENGAGED] != 0 and ri[i, RI_CONTACT] != 0:
-                _grade_layer(i, n1, tn, h, cfg[CF_THETA], False, rp, ri)
+                _grade_layer(i, n1, tn, h, cfg, False, _yield_in_layer(i, n1, h, rout[RO_F, i, n1], cfg, nodes, rp, ri),
+                             rp, ri)
     return nev, s, q_now, activated, approach_ended, stuck, done
 
 
@@ -1093,8 +1133,8 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
         if stop_hit:
             changed = True
             nev, s, q_now, activated, approach_ended, stuck, done = _stop(n1, F, s, activated, approach_ended,
-                                                                          ever_contact, cfg, nodes, rp, ri,
-                                                                          ev_t, ev_kind, ev_rod, nev)
+                                                                          ever_contact, cfg, nodes, rout, rp,
+                                                                          ri, ev_t, ev_kind, ev_rod, nev)
             if done:
                 status = ST_CAPTURE
         elif stuck and ever_contact:
@@ -1152,7 +1192,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 if ri[i, RI_AG_K] >= ri[i, RI_AG_M]:
                     ri[i, RI_AG_ON] = 0
             if ri[i, RI_GR_ON] != 0 and t[n1] >= rp[i, RP_GR_NEXT] - tol_t:
-                rp[i, RP_GR_STEP] *= cfg[CF_RATIO]
+                rp[i, RP_GR_STEP] *= rp[i, RP_GR_RATIO]
                 if rp[i, RP_GR_STEP] >= h:
                     ri[i, RI_GR_ON] = 0
                     rp[i, RP_UNRESOLVED] = 0.0
@@ -1175,7 +1215,7 @@ SIGNATURES = {
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
     "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
     "_apply_hits": "i8 i8 F1 F2 F2 I2 F3 F3 I2 F1 I1 I1 i8",
-    "_stop": "i8 f8 f8 b1 b1 b1 F1 F2 F2 I2 F1 I1 I1 i8",
+    "_stop": "i8 f8 f8 b1 b1 b1 F1 F2 F3 F2 I2 F1 I1 I1 i8",
     "_psi": "i8 f8 f8 f8 f8 f8 f8 f8 f8 f8 f8",
 }
 """The argument types run_pt2 calls its helpers with (``fraccrash._jit.signature`` codes), for compiling

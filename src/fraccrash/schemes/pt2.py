@@ -45,12 +45,15 @@ when every rod has left the wall after the approach), discretised at second orde
   linear function of x_{n+1} (one more breakpoint, at its yield force) and the step is solved exactly as
   above. Yield onset (f_tr reaching f_y + H p) and yield end (p' = 0, from the quadratic through p_{n-1},
   p_n, p_{n+1}; bisection) are events located like the others, so both are grid nodes; order 2 (tested
-  against an independent alpha = 1 hybrid reference). A stiff rod that yields inside its contact layer
-  carries the graded steps' error (set by ``grade_theta``, not dt) into its plastic set.
+  against an independent alpha = 1 hybrid reference). A stiff rod whose slider can yield inside its
+  contact layer gets graded steps that scale with dt (below), so the yield there converges too.
 * **Stiff rods.** A rod whose relaxation time t_r = tau_f^(1/alpha) is below the step (the paper's
   short rod, tau_f = 1e-4 at beta = 0.95; 5e-7 in the classical model) has a boundary layer after each
   contact, re-contact and friction switch; the steps there grow geometrically from
-  max(theta t_r, GRADE_FLOOR dt) (ratio ``grade_ratio``) to the nominal step. Every rod keeps its own law
+  max(theta t_r, GRADE_FLOOR dt) (ratio ``grade_ratio``) to the nominal step. For a rod with a slider that
+  can yield in the layer (theta t_r < dt < t_r; a bound on the force the layer can reach, _yield_in_layer) they
+  grow from theta dt with ratio 1 + (ratio - 1) dt / t_r instead: a yield inside the layer turns the layer's
+  error into a plastic set that stays, so that error must fall with dt. Every rod keeps its own law
   whatever t_r (no switch to the tau_f -> 0 limit: for small alpha the "layer" has a t^-alpha tail and
   the limit is a different law).
 * **Fast memory** (:mod:`fraccrash.fractional.soe`): history older than one nominal step is carried
@@ -152,6 +155,10 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R
+    fine = np.isfinite(fy) & (trel > dt) & (grade_theta * trel < dt)
+    if np.any(fine):
+        # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
+        extra += int(8 * np.sum(np.log(1.0 / grade_theta) * trel[fine] / ((grade_ratio - 1.0) * dt)))
     if rtol > 0.0 or atol > 0.0:
         # error-controlled steps are shorter than dt: their number grows like t_end / sqrt(tol) (measured
         # 0.7 ... 5.5 t_end / sqrt(tol) on the paper's and the randomized models); room for 8, so that the run
