@@ -9,9 +9,9 @@ warm-up (numba compilation excluded), the ratio with / without measured side by 
 the error each run achieved (max |x - x_ref| on the run's grid, x_ref the same model at dt = 2.5e-6, linear
 interpolation of the reference, which is O(1e-12) there).
 
-The short rod is stiff (t_r = tau_f^(1/alpha) ~ 6e-5) and yields inside its contact layer, where pt2's graded
-steps start at 0.1 t_r whatever dt: the error with sliders levels off near 5e-8 - 9e-8 (the grading's error,
-locked into the plastic set; see docs/permanent-crush.md), while without sliders it falls at order 2.
+The short rod is stiff (t_r = tau_f^(1/alpha) ~ 6e-5) and yields inside its contact layer: for dt >= t_r pt2's
+graded steps there start at 0.1 t_r and the error with sliders stays near 1e-7; for dt < t_r they scale with dt
+(first 0.1 dt, ratio 1 + 0.3 dt / t_r) and it falls at order ~2 (docs/permanent-crush.md, "Stiff layers").
 
 A second table does the same for scheme gl (first order, full history: O(n^2) per run), its errors against
 the same pt2 references, and the cost of gl against pt2 on the model with sliders at the same dt.

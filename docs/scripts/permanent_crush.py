@@ -238,16 +238,15 @@ def paper_global() -> list[dict]:
 
 
 def stiff_layer_limit() -> list[dict]:
-    """The known limit of pt2 with sliders: the paper's fractional two-rod model with sliders (the model of
-    benchmarks/bench_slider.py; the short rod's t_r = tau_f^(1/alpha) ~ 6.2e-5 yields ~5e-5 after its
-    contact, inside its graded layer). Max error in x on the run's grid, in the short rod's yield time and in
-    its final plastic set, against the same scheme at dt = 1.25e-6 (grade_theta = 0.1, where no step is graded
-    since 0.1 t_r > dt); the same model without sliders beside it; and the error in x with a finer first graded
-    step (grade_theta = 0.03, 0.01)."""
+    """pt2 with a stiff rod that yields inside its contact layer: the paper's fractional two-rod model with
+    sliders (the model of benchmarks/bench_slider.py; the short rod's t_r = tau_f^(1/alpha) ~ 6.2e-5 yields
+    ~5e-5 after its contact, inside its graded layer). Max error in x on the run's grid, in the short rod's
+    yield and yield-end times and in its final plastic set, against the same scheme at dt = 1.25e-6; the same
+    model without sliders beside it; fitted slopes over dt <= 5e-5 (dt < t_r, where the steps of a layer that
+    can yield scale with dt)."""
     import dataclasses
 
     from fraccrash.model import Friction
-    from fraccrash.schemes.pt2 import PT2Scheme
 
     plain = Model(rods=(Rod("long", 0.328, 36.696, 0.103, 1.0, gap=0.0),
                         Rod("short", 0.95, 98.373, 1e-4, 1.0, engage_time=0.046)),
@@ -260,21 +259,24 @@ def stiff_layer_limit() -> list[dict]:
         return float(np.max(np.abs(r.x - np.interp(r.t, ref.t, ref.x))))
 
     ref, ref0 = simulate(sliders, dt=1.25e-6), simulate(plain, dt=1.25e-6)
-    t_y = ref.event_time("yield", "short")
+    t_y, t_ye = ref.event_time("yield", "short"), ref.event_time("yield-end", "short")
     print(f"short rod: t_r = {short.tau_f ** (1 / short.alpha):.3g}, yields {t_y - 0.046:.3g} after its contact")
-    print("| dt | error in x | yield time (short) | plastic set (short) | error in x, no sliders "
-          "| error in x, grade_theta = 0.03 | 0.01 |")
-    print("|---|---|---|---|---|---|---|")
+    print("| dt | error in x | yield time (short) | yield-end time (short) | plastic set (short) "
+          "| error in x, no sliders |")
+    print("|---|---|---|---|---|---|")
     rows = []
     for dt in (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5):
         r = simulate(sliders, dt=dt)
         row = {"dt": dt, "x": err(r, ref), "t_yield": abs(r.event_time("yield", "short") - t_y),
+               "t_yield_end": abs(r.event_time("yield-end", "short") - t_ye),
                "p": abs(float(r.plastic["short"][-1]) - float(ref.plastic["short"][-1])),
-               "x_plain": err(simulate(plain, dt=dt), ref0),
-               **{f"x_theta_{th}": err(simulate(sliders, dt=dt, scheme=PT2Scheme(grade_theta=th)), ref)
-                  for th in (0.03, 0.01)}}
+               "x_plain": err(simulate(plain, dt=dt), ref0)}
         rows.append(row)
         print(f"| {dt:g} | " + " | ".join(f"{v:.3g}" for k, v in row.items() if k != "dt") + " |")
+    fine = [row for row in rows if row["dt"] <= 5e-5]
+    slopes = {k: float(np.polyfit(np.log([row["dt"] for row in fine]), np.log([row[k] for row in fine]), 1)[0])
+              for k in ("x", "t_yield", "t_yield_end", "p", "x_plain")}
+    print("slopes over dt <= 5e-5: " + ", ".join(f"{k} {v:.2f}" for k, v in slopes.items()))
     return rows
 
 
