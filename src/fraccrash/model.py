@@ -388,18 +388,42 @@ def format_bytes(n: float) -> str:
     return f"{n:.0f} B"
 
 
+ADAPTIVE_STEPS = 8.0
+"""An error-controlled run takes at most about ADAPTIVE_STEPS t_end / sqrt(min(rtol, atol)) steps beyond
+t_end / dt (measured 0.7 ... 5.5 on the paper's and the randomized models, docs/numerics.md)."""
+
+
+def expected_steps(dt: float, t_end: float, rtol: float | None = None, atol: float | None = None) -> float:
+    """Steps a run is expected to take at most: t_end / dt with fixed steps; with a tolerance (both
+    dimensionless; a missing one takes the other's value) t_end / dt + ADAPTIVE_STEPS t_end / sqrt(min(rtol,
+    atol)). The memory check and pt2's node reserve both use it."""
+    steps = t_end / dt
+    tols = [v for v in (rtol, atol) if v is not None and v > 0.0]
+    if tols:
+        steps += ADAPTIVE_STEPS * t_end / math.sqrt(min(tols))
+    return steps
+
+
 def check_run_memory(n_rods: int, dt: float, t_end: float, field: str = "dt",
-                     shown: tuple[float, float, str] | None = None, extra_per_step: float = 0.0) -> None:
-    """Refuse a run whose estimated memory (:func:`run_memory`) exceeds what the machine has available.
+                     shown: tuple[float, float, str] | None = None, extra_per_step: float = 0.0,
+                     rtol: float | None = None, atol: float | None = None, tol_field: str = "rtol") -> None:
+    """Refuse a run whose estimated memory (:func:`run_memory` of :func:`expected_steps`) exceeds what the
+    machine has available.
 
     ``dt`` and ``t_end`` are dimensionless; ``shown`` = (dt, t_end, unit) as the user gave them, for the
-    message.
+    message; ``rtol``, ``atol``: an error-controlled run's tolerances (its steps are shorter than dt), named
+    ``tol_field`` in the message when they, not dt, make the run too large.
     """
-    steps = t_end / dt
+    steps = expected_steps(dt, t_end, rtol, atol)
     need = run_memory(n_rods, steps, extra_per_step)
     have = available_memory()
     if have is not None and need > have:
         sdt, st, u = shown if shown is not None else (dt, t_end, "")
+        if steps > t_end / dt * (1.0 + 1e-12):
+            tol = min(v for v in (rtol, atol) if v is not None and v > 0.0)
+            raise InputError(tol_field, f"a run to t_end = {st:g}{u} with tolerance {tol:g} takes up to about "
+                             f"{steps:.3g} steps and needs about {format_bytes(need)} of memory; "
+                             f"{format_bytes(have)} is available: use a larger tolerance or a smaller t_end")
         raise InputError(field, f"a run of t_end / dt = {st:g}{u} / {sdt:g}{u} = {steps:.3g} steps needs about "
                          f"{format_bytes(need)} of memory and {format_bytes(have)} is available: use a larger "
                          "dt or a smaller t_end")

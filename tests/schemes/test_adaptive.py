@@ -223,3 +223,103 @@ def test_randomized_models_same_events_as_fixed_steps(seed):
     assert r.script == fixed.script
     assert [(e.kind, e.rod) for e in r.events] == [(e.kind, e.rod) for e in fixed.events]
     assert max((abs(e.t - ef.t) for e, ef in zip(r.events, fixed.events)), default=0.0) < 2e-5
+
+
+def test_compare_takes_tolerances_and_refuses_them_for_a_fixed_step_scheme(tmp_path, capsys):
+    """compare --rtol: the pt2 runs are error-controlled (their labels and compare.json say so, with the
+    stepping record), the fixed dt run and the adaptive one agree to the tolerance's order; a fixed-step scheme
+    in --schemes, or a model file's tolerance with one, is refused before anything is written."""
+    import json
+
+    from fraccrash.cli import main
+
+    model = ROOT / "examples" / "paper-two-rod-fractional.toml"
+    assert main(["compare", str(model), "--schemes", "pt2", "--dt", "1e-5,1e-3", "--rtol", "1e-7",
+                 "--out", str(tmp_path / "ok")]) == 0
+    runs = json.loads((tmp_path / "ok" / "compare.json").read_text())["runs"]
+    assert [r["label"] for r in runs] == ["pt2 dt=1e-05 rtol=1e-07", "pt2 dt=0.001 rtol=1e-07"]
+    assert all(r["stepping"]["rtol"] == 1e-7 for r in runs)
+    assert runs[1]["stepping"]["max_step"] <= 1e-3 * (1 + 1e-12) and runs[1]["stepping"]["accepted"] < 1e4
+    assert runs[1]["max_abs_dx_vs_first"] < 5e-7
+    capsys.readouterr()
+    text = model.read_text().replace("dt = 1e-4", "dt = 1e-4\nrtol = 1e-6", 1)
+    (tmp_path / "tol.toml").write_text(text)
+    for argv, needle in (([str(model), "--rtol", "1e-6"], "--rtol: scheme 'paper' has fixed steps"),
+                         ([str(model), "--schemes", "pt2,gl", "--atol", "1e-6"], "--atol: scheme 'gl' has fixed"),
+                         ([str(tmp_path / "tol.toml"), "--schemes", "pt2,gl"], "simulation.rtol: scheme 'gl'"),
+                         ([str(model), "--schemes", "pt2", "--rtol", "nan"], "--rtol: must be a finite")):
+        assert main(["compare", *argv, "--out", str(tmp_path / "bad")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err
+        assert not (tmp_path / "bad").exists()
+
+
+def test_compare_models_takes_tolerances():
+    """compare_models(rtol=...) fits with error-controlled steps: every fitted model carries the tolerance, and
+    a bad one is refused (by its argument name) before any fit."""
+    from fraccrash.pulse import metrics_of, process, pulse_from_result
+    from fraccrash.pulse.comparison import compare_models
+    from fraccrash.pulse.fitdata import fit_units
+
+    model = fc.load_model(ROOT / "examples" / "paper-two-rod-fractional-si.toml")
+    p = process(pulse_from_result(fc.simulate(model, t_end=0.25)), cfc=None)
+    units = fit_units(p, None, model.units.mass)
+    with pytest.raises(InputError) as info:
+        compare_models(p, metrics_of(p), units, rtol=0.0)
+    assert info.value.field == "rtol"
+    comp = compare_models(p, metrics_of(p), units, starts=1, spacing_s=4e-3, dt_s=1e-3, rtol=1e-6)
+    for f in comp.fits:
+        assert (f.result.model.simulation.rtol, f.result.model.simulation.atol) == (1e-6, 1e-6)
+    assert fc.simulate(comp.best.result.model).stepping.rtol == 1e-6
+
+
+def test_compare_models_cli_refuses_a_bad_tolerance_before_reading(tmp_path, capsys):
+    from fraccrash.cli import main
+
+    assert main(["compare-models", "--data", str(tmp_path / "missing.csv"), "--atol", "1",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fraccrash: error: --atol: must be in")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_expected_steps_bounds_what_a_run_takes(seed):
+    """model.expected_steps (the memory check's and pt2's node reserve's estimate) is an upper bound of the
+    steps (accepted and rejected) of error-controlled runs: random models, tolerances 1e-4 ... 1e-10."""
+    from fraccrash.model import expected_steps
+
+    rng = np.random.default_rng(700 + seed)
+    model = random_model(seed + 40)
+    for tol in (1e-4, 1e-7, 1e-10):
+        dt = float(rng.choice([1e-2, 1e-3]))
+        r = fc.simulate(model, dt=dt, rtol=tol)
+        st = r.stepping
+        assert st.accepted + st.rejected <= expected_steps(dt, model.simulation.t_end, tol, tol)
+
+
+@pytest.mark.parametrize("command", [
+    ["simulate", "MODEL"],
+    ["compare", "MODEL", "--schemes", "pt2"],
+    ["atlas", "MODEL", "--vary", "friction.mu=0:1:2"],
+    ["fit", "--model", "MODEL", "--data", "paper:table2", "--free", "friction.mu"],
+])
+def test_an_error_controlled_run_too_large_for_memory_is_refused(tmp_path, capsys, command):
+    """t_end = 50 at dt = 1 is 50 fixed steps, but with rtol = 1e-13 up to 8 t_end / sqrt(tol) ~ 1.3e9: the
+    estimate names the tolerance (the flag, or the model file's field) and nothing is written."""
+    from fraccrash.cli import main
+
+    text = (ROOT / "examples" / "paper-two-rod-fractional.toml").read_text()
+    model = tmp_path / "long.toml"
+    model.write_text(text.replace("t_end = 0.151", "t_end = 50.0").replace("dt = 1e-4", "dt = 1.0"))
+    argv = [str(model) if a == "MODEL" else a for a in command]
+    for extra, field in ((["--rtol", "1e-13"], "--rtol"), (["--atol", "1e-13"], "--atol")):
+        assert main([*argv, *extra, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"fraccrash: error: {field}: a run to t_end = 50 with "
+                                                   "tolerance 1e-13 takes up to about 1.26e+09 steps"), err
+        assert "of memory" in err[0] and not (tmp_path / "o").exists()
+    model.write_text(model.read_text().replace("dt = 1.0", "dt = 1.0\nrtol = 1e-13", 1))
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "simulation.rtol: a run to t_end = 50" in err[0] and not (tmp_path / "o").exists()

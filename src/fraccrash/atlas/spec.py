@@ -242,7 +242,8 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     settings_dt = sim.dt if dt is None else dt
     settings_t_end = sim.t_end if t_end is None else t_end
     Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
-    check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt")
+    check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt", rtol=sim.rtol, atol=sim.atol,
+                     tol_field="simulation.rtol")
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     name = method.name
     check_slider_support(method, [r.name for r in model.rods if r.has_slider]

@@ -233,7 +233,7 @@ def tolerance_overrides(args, model, scheme: str | None):
     if tols is None:
         return model
     name = scheme if scheme is not None else model.simulation.scheme
-    check_tolerance_support(get_scheme(name), "rtol")
+    check_tolerance_support(get_scheme(name), "rtol" if args.rtol is not None else "atol")
     sim = dataclasses.replace(model.simulation, scheme=name, rtol=tols[0], atol=tols[1])
     return dataclasses.replace(model, simulation=sim)
 
@@ -262,8 +262,12 @@ def run_overrides(args, model, text_columns: int = 0) -> tuple[float | None, flo
         raise InputError(flag_t, f"must be > 0, got {t_end_user:g}{u}")
     if not 0 < dt_user < t_end_user:
         raise InputError(flag_dt, f"must satisfy 0 < dt < t_end, got dt={dt_user:g}{u}, t_end={t_end_user:g}{u}")
+    sim = model.simulation
     check_run_memory(len(model.rods), dt_user / scale, t_end_user / scale, field=flag_dt,
-                     shown=(dt_user, t_end_user, u), extra_per_step=60.0 * text_columns)
+                     shown=(dt_user, t_end_user, u), extra_per_step=60.0 * text_columns, rtol=sim.rtol,
+                     atol=sim.atol, tol_field=("--rtol" if getattr(args, "rtol", None) is not None else
+                                               "--atol" if getattr(args, "atol", None) is not None else
+                                               "simulation.rtol"))
     dt = None if args.dt is None else dt_user / scale
     t_end = None if getattr(args, "t_end", None) is None else t_end_user / scale
     return dt, t_end

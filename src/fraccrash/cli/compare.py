@@ -20,6 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", default=None,
                    help="comma-separated time steps in the model file's units, s for SI files "
                         "(default: the model file's)")
+    from ._output import add_tolerance_options
+
+    add_tolerance_options(p)
     p.set_defaults(func=run)
 
 
@@ -29,9 +32,10 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting import simulation as plots
     from ..errors import InputError
     from ..modelfile import load_model
+    from ..schemes import check_tolerance_support, get_scheme
     from ..simulate import simulate
     from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, figure_bytes,
-                          json_bytes, run_overrides, time_unit, write_outputs, wrote)
+                          json_bytes, run_overrides, time_unit, tolerance_overrides, write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "compare")
     model = load_model(args.model)
@@ -42,6 +46,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--schemes", "give at least one scheme name")
     for s in schemes:
         check_scheme(s, "--schemes")
+    # a tolerance (--rtol / --atol, or the model file's): every listed scheme must take one, refused before any work
+    for s in schemes:
+        model = tolerance_overrides(args, model, s)
+        if model.simulation.rtol is not None:
+            check_tolerance_support(get_scheme(s), "simulation.rtol")
     if args.dt is None:
         steps_user = [model.simulation.dt * scale]
     else:
@@ -50,12 +59,14 @@ def run(args: argparse.Namespace) -> int:
         except ValueError:
             raise InputError("--dt", f"must be comma-separated numbers, got {args.dt!r}") from None
     for h in ([None] if args.dt is None else steps_user):  # each step checked like simulate's --dt
-        run_overrides(argparse.Namespace(dt=h, t_end=None), model)
+        run_overrides(argparse.Namespace(dt=h, t_end=None, rtol=args.rtol, atol=args.atol), model)
     announce_compilation()
     results = {}
     for scheme in schemes:
         for h in steps_user:
             label = scheme if len(steps_user) == 1 else f"{scheme} dt={h:g}{u}"
+            if model.simulation.rtol is not None:
+                label += f" rtol={model.simulation.rtol:g}"
             results[label] = r = simulate(model, scheme=scheme, dt=h / scale)
             check_finite_result(r, model)
     first = next(iter(results.values()))
@@ -67,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         row = {"label": label, "scheme": r.scheme, "dt": r.dt, "script": s["script"], "events": s["events"],
                "max_crush": s["max_crush"], "final": s["final"], "forces_final": s["forces_final"],
                "max_abs_dx_vs_first": dx}
+        if "stepping" in s:
+            row["stepping"] = s["stepping"]
         if model.units is not None:
             row["dt_s"] = r.dt * scale
             row["max_abs_dx_vs_first_m"] = dx * model.units.length

@@ -53,6 +53,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sliders", action="store_true",
                    help="also fit standard Zener rods with plastic sliders at mu free / <= 1 / = 0, and "
                         "the rods without sliders at mu <= 1 / = 0: ten more fits")
+    from ._output import add_tolerance_options
+
+    add_tolerance_options(p)
     p.set_defaults(func=run)
 
 
@@ -61,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..errors import InputError
+    from ..model import check_tolerances
     from ..modelfile import dump_model
     from ..pulse import metrics_of, process
     from ..pulse.comparison import compare_models
@@ -76,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     check_seed(args.seed)
     cfc, v0, mass = pulse_options(args)
     positive_int("--starts", args.starts)
+    check_tolerances(args.rtol, args.atol)
     spacing = check_finite("--spacing-ms", args.spacing_ms)
     if spacing <= 0:
         raise InputError("--spacing-ms", f"must be > 0, got {spacing:g}")
@@ -100,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
 
     announce_compilation()
     comp = compare_models(processed, metrics, units, spacing_s=spacing * 1e-3, starts=args.starts, seed=args.seed,
-                          on_fit=on_fit, sliders=args.sliders)
+                          on_fit=on_fit, sliders=args.sliders, rtol=args.rtol, atol=args.atol)
     table = comp.table()
     doc = {"data": pulse.describe(), "cfc": processed.cfc, "v0_m_s": processed.v0, "mass_kg": m,
            "window_s": list(comp.window_s), "spacing_s": comp.spacing_s, "n": len(comp.data),

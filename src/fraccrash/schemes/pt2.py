@@ -87,7 +87,7 @@ import numpy as np
 from .._jit import compile_on_two_cores
 from ..errors import InputError
 from ..fractional.soe import soe_kernel
-from ..model import Model
+from ..model import Model, expected_steps
 from . import _pt2_kernel as K
 from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays, slider_arrays
 from .base import RawTrajectory, Scheme, register_scheme
@@ -160,10 +160,9 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
         extra += int(8 * np.sum(np.log(1.0 / grade_theta) * trel[fine] / ((grade_ratio - 1.0) * dt)))
     if rtol > 0.0 or atol > 0.0:
-        # error-controlled steps are shorter than dt: their number grows like t_end / sqrt(tol) (measured
-        # 0.7 ... 5.5 t_end / sqrt(tol) on the paper's and the randomized models); room for 8, so that the run
-        # is rarely redone with a larger grid (at most 2e6 nodes ahead: beyond, the grid grows on overflow)
-        extra += int(min(8.0 * t_end / math.sqrt(min(rtol, atol)), 2e6))
+        # error-controlled steps are shorter than dt: room for model.expected_steps, so that the run is rarely
+        # redone with a larger grid (at most 2e6 nodes ahead: beyond, the grid grows on overflow)
+        extra += int(min(expected_steps(dt, t_end, rtol, atol) - t_end / dt, 2e6))
     compile_on_two_cores(K.run_pt2, K.__name__, K.SIGNATURES, K.CHILD_HELPERS, K.OWN_HELPERS)
     while True:
         cap = nsteps + 2 + extra
