@@ -77,3 +77,36 @@ def test_capture_at_the_approach_end_is_decided_by_the_friction_bound(scheme, ra
     r = fc.simulate(m, scheme=scheme, dt=2.5e-4, t_end=1.0)
     assert r.script.value == script
     assert r.event_time("capture") == pytest.approx(ref.first("capture"), abs=3e-3 if scheme == "gl" else 1e-5)
+
+
+# a contact exactly at a grid node (x_n == gap; found at the step's start, not inside it) must start the rod
+# as a contact inside a step does: its graded layer included. Free flight x = t reaches gap = 0.5 exactly at
+# node 8 (dt = 0.0625); gap = 0.5 +- 1e-13 puts the contact inside a step. Measured before the fix: at the
+# node no layer was graded and the error against dt / 64 was 2-5 times larger (9.6e-4 against 2.7e-4 for the
+# alpha = 0.9 rod), a jump of 7e-4 in x for a change of 1e-13 in the gap.
+NODE_CONTACT_RODS = {
+    "zener-0.9-stiff": dict(alpha=0.9, tau_x=2.0, tau_f=1e-3, eps=5.0),
+    "zener-0.6-stiff": dict(alpha=0.6, tau_x=2.0, tau_f=1e-3, eps=5.0),
+    "zener-1-stiff": dict(alpha=1.0, tau_x=2.0, tau_f=1e-4, eps=5.0),
+    "kelvin-voigt-0.7": dict(alpha=0.7, tau_x=0.2, tau_f=0.0, eps=5.0),
+    "kelvin-voigt-1": dict(alpha=1.0, tau_x=0.2, tau_f=0.0, eps=5.0),
+    "zener-0.9-slider": dict(alpha=0.9, tau_x=2.0, tau_f=1e-3, eps=5.0, yield_force=0.3, hardening=1.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NODE_CONTACT_RODS))
+def test_a_contact_exactly_at_a_node_is_a_contact_like_any_other(name):
+    def run(gap):
+        m = fc.Model(rods=(fc.Rod("a", gap=gap, **NODE_CONTACT_RODS[name]),),
+                     friction=fc.Friction(0.3, "after-approach"), simulation=fc.Simulation(1.5, 0.0625))
+        return fc.simulate(m)
+
+    at, before, after = run(0.5), run(0.5 - 1e-13), run(0.5 + 1e-13)
+    assert at.event_time("contact", "a") == 0.5
+    assert at.t[int(np.searchsorted(at.t, 0.5)) + 1] - 0.5 == pytest.approx(
+        before.t[int(np.searchsorted(before.t, 0.5 - 1e-13)) + 1] - (0.5 - 1e-13), rel=1e-6)
+    for other in (before, after):
+        assert [e.kind for e in at.events] == [e.kind for e in other.events]
+        assert at.invariants.ok and other.invariants.ok
+        tq = np.linspace(0.0, min(at.t[-1], other.t[-1]), 301)
+        assert np.max(np.abs(np.interp(tq, at.t, at.x) - np.interp(tq, other.t, other.x))) < 1e-9

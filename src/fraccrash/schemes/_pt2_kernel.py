@@ -799,12 +799,14 @@ def _event_at_node(c, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind
         ri[i, RI_CONTACT] = 0
         nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_SEPARATION, i)
     elif ctype == _C_RECONTACT:
-        ri[i, RI_CONTACT] = 1
-        nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_RECONTACT, i)
+        # the free end is at the wall at node n and moves into it: re-contact here, as after a step (a
+        # Kelvin-Voigt rod's y' and an alpha = 1 one's force jump, the layer is graded), then redo the step
+        nev = _recontact(i, n, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev)
+        nodes[ND_A, n] -= rout[RO_F, i, n]   # 0 unless the force jumped (the rod was separated until now)
     elif ctype == _C_CONTACT:
-        # x_n == gap exactly: engage now, then redo the step
+        # x_n == gap exactly: engage now (its layer graded as after a step), then redo the step
         rp[i, RP_GREF] = rp[i, RP_GAP]
-        nev = _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, False)
+        nev = _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, True)
         nodes[ND_A, n] -= rout[RO_F, i, n]
     rp[i, RP_GAPN] = 0.0
     rp[i, RP_F] = rout[RO_F, i, n]
