@@ -89,12 +89,15 @@ from ..errors import InputError
 from ..fractional.soe import soe_kernel
 from ..model import Model, expected_steps
 from . import _pt2_kernel as K
-from ._codes import FRICTION_CODES, STATUS, decode_events, rod_arrays, slider_arrays
+from ._codes import FRICTION_CODES, STATUS, decode_events
 from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
 MEMORY_MODES = ("soe", "direct")
 ADAPTIVE_WINDOW = 1.0 / 1024.0
+_PARAM_COLUMNS = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
+                  K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
+"""The rp columns the wrapper fills, in the order of its per-rod parameter rows."""
 
 
 def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe", soe_tol: float = 1e-12,
@@ -123,25 +126,35 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     t_end = float(t_end)
     rods = model.rods
     R = len(rods)
-    alpha, tau_x, tau_f, eps, gap, eng = rod_arrays(model)
-    fy, hard = slider_arrays(model)
-    # Every rod is integrated with its own law. tau_f > 0, alpha = 1: the exact relaxation within the step
-    # (KIND_ZENER1); tau_f > 0, alpha < 1: the product-trapezoidal integral form (KIND_ZENER); tau_f = 0:
-    # the Kelvin-Voigt derivative form (KIND_KV). No rod is switched to another law (issue 9).
-    kind = np.where(tau_f > 0.0, np.where(alpha == 1.0, K.KIND_ZENER1, K.KIND_ZENER), K.KIND_KV).astype(np.int64)
-    ka = np.where(kind == K.KIND_ZENER, alpha, 1.0 - alpha)
-    # Kelvin-Voigt with 1 - alpha < 1e-10: I^(1-alpha) is the identity to that accuracy (and its kernel
-    # could not be compressed): the alpha = 1 form. The alpha = 1 Zener rod has no memory either.
-    nomem = ((kind == K.KIND_KV) & (1.0 - alpha < 1e-10)) | (kind == K.KIND_ZENER1)
-    rga = np.array([0.0 if nm else 1.0 / math.gamma(k) for k, nm in zip(ka, nomem)])
-    trel = np.array([(r.tau_f ** (1.0 / r.alpha) if (grade and k != K.KIND_KV) else -1.0)
-                     for r, k in zip(rods, kind)])
     # history older than win is folded into the SOE modes: one nominal step with fixed steps; with error-
     # controlled steps (shorter than dt) ADAPTIVE_WINDOW dt, so the directly summed window stays a few steps
     win = dt if rtol == 0.0 and atol == 0.0 else ADAPTIVE_WINDOW * dt
-    soes = [None if nm else soe_kernel(float(k), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
-            for k, nm in zip(ka, nomem)]
-    Kmax = max([1] + [s.size for s in soes if s is not None])
+    # one pass over the rods, in Python scalars (a call's set-up is part of every fit and atlas evaluation)
+    params, soes, has_sl, kv_frac = [], [], [], []
+    fine_steps = 0.0
+    for r in rods:
+        alpha, tau_f = r.alpha, r.tau_f
+        # Every rod is integrated with its own law. tau_f > 0, alpha = 1: the exact relaxation within the step
+        # (KIND_ZENER1); tau_f > 0, alpha < 1: the product-trapezoidal integral form (KIND_ZENER); tau_f = 0:
+        # the Kelvin-Voigt derivative form (KIND_KV). No rod is switched to another law (issue 9).
+        kind = (K.KIND_ZENER1 if alpha == 1.0 else K.KIND_ZENER) if tau_f > 0.0 else K.KIND_KV
+        ka = alpha if kind == K.KIND_ZENER else 1.0 - alpha
+        # Kelvin-Voigt with 1 - alpha < 1e-10: I^(1-alpha) is the identity to that accuracy (and its kernel
+        # could not be compressed): the alpha = 1 form. The alpha = 1 Zener rod has no memory either.
+        nomem = (kind == K.KIND_KV and 1.0 - alpha < 1e-10) or kind == K.KIND_ZENER1
+        trel = tau_f ** (1.0 / alpha) if (grade and kind != K.KIND_KV) else -1.0
+        fy = math.inf if r.yield_force is None else float(r.yield_force)
+        params.append([kind, ka, 0.0 if nomem else 1.0 / math.gamma(ka), float(nomem), r.tau_x, tau_f, r.eps, fy,
+                       0.0 if r.hardening is None else r.hardening, math.nan if r.gap is None else r.gap,
+                       math.nan if r.engage_time is None else r.engage_time, trel, alpha])
+        soes.append(None if nomem else soe_kernel(float(ka), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol))
+        has_sl.append(fy < math.inf)
+        kv_frac.append(kind == K.KIND_KV and not nomem)
+        if fy < math.inf and trel > dt and grade_theta * trel < dt:
+            # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
+            fine_steps += math.log(1.0 / grade_theta) * trel / ((grade_ratio - 1.0) * dt)
+    Ks = [0 if sk is None else sk.size for sk in soes]
+    Kmax = max([1] + Ks)
     # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
     settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
                 K.CF_FRICTION: FRICTION_CODES[model.friction.active], K.CF_USE_SOE: float(memory == "soe"),
@@ -149,16 +162,8 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
                 K.CF_KV_T: K.KV_GRADE_T if grade else 0.0, K.CF_RTOL: float(rtol), K.CF_ATOL: float(atol),
                 K.CF_WIN: win}
     cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
-    columns = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
-               K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
-    params = np.array([kind, ka, rga, nomem, tau_x, tau_f, eps, fy, hard, gap, eng, trel, alpha], dtype=np.float64).T
-    Ks = np.array([0 if s is None else s.size for s in soes], dtype=np.int64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
-    extra = 256 + 64 * R
-    fine = np.isfinite(fy) & (trel > dt) & (grade_theta * trel < dt)
-    if np.any(fine):
-        # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
-        extra += int(8 * np.sum(np.log(1.0 / grade_theta) * trel[fine] / ((grade_ratio - 1.0) * dt)))
+    extra = 256 + 64 * R + int(8 * fine_steps)
     if rtol > 0.0 or atol > 0.0:
         # error-controlled steps are shorter than dt: room for model.expected_steps, so that the run is rarely
         # redone with a larger grid (at most 2e6 nodes ahead: beyond, the grid grows on overflow)
@@ -168,11 +173,11 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         cap = nsteps + 2 + extra
         # zeros: the kernel's state starts at zero and is changed by the run, so every attempt starts afresh
         rp = np.zeros((R, K.N_RP))
-        rp[:, columns] = params
+        rp[:, _PARAM_COLUMNS] = params
         ri = np.zeros((R, K.N_RI), dtype=np.int64)
         ri[:, K.RI_K] = Ks
-        ri[:, K.RI_HAS_SL] = np.isfinite(fy)
-        ri[:, K.RI_KV_FRAC] = (kind == K.KIND_KV) & ~nomem
+        ri[:, K.RI_HAS_SL] = has_sl
+        ri[:, K.RI_KV_FRAC] = kv_frac
         soe = np.zeros((K.N_SOE, R, Kmax))
         for i, sk in enumerate(soes):
             if sk is not None:
@@ -199,7 +204,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t.copy(), x=x.copy(), v=v.copy(), a=a.copy(), forces=f.copy(), forces_left=fl.copy(),
                          friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
-                         plastic=pl.copy() if np.any(np.isfinite(fy)) else None,
+                         plastic=pl.copy() if any(has_sl) else None,
                          rejected=int(sp[K.SP_REJECTED]),
                          error_estimate=float(sp[K.SP_ERR_X]) if rtol > 0.0 or atol > 0.0 else math.nan)
 
