@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Line and branch coverage of fraccrash, one command (about 7 minutes on 2 cores):
+# Line and branch coverage of fraccrash, one command (about 20 minutes on 2 cores: 4 compiled, 16 interpreted):
 #
 #   tools/coverage.sh            # report on the terminal
 #   tools/coverage.sh --html     # and htmlcov/index.html
@@ -23,11 +23,15 @@ echo "== 1/2: the suite, compiled kernels" >&2
 "$PY" -m coverage run -m pytest -q -p no:cacheprovider
 
 echo "== 2/2: the kernel tests, interpreted (NUMBA_DISABLE_JIT=1)" >&2
-# the one gl run at dt = 2e-5 (84 s interpreted) adds no branch the others miss
+# left out, interpreted they take tens of minutes and add no branch the others miss: the one gl run at
+# dt = 2e-5, the error-controlled runs down to rtol = 1e-10 and the stiff-layer slider tests (references at
+# dt = 1.25e-6)
 NUMBA_DISABLE_JIT=1 "$PY" -m coverage run -m pytest -q -p no:cacheprovider \
     tests/schemes tests/fractional tests/test_energy.py tests/test_energy_reference.py tests/references/test_forces.py \
     tests/test_scripts.py tests/test_result.py \
-    -k "not test_friction_always_capture_and_scripts_match_gl"
+    -k "not (test_friction_always_capture_and_scripts_match_gl or test_error_proportional_to_tolerance or
+        stiff_rod_yielding or finely_graded or expected_steps_bounds or compare_takes_tolerances or
+        compare_models_takes)"
 
 "$PY" -m coverage combine -q
 "$PY" -m coverage report

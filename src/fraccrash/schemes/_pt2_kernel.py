@@ -516,15 +516,13 @@ def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
     dy = 2 L (|v_n| + L (|a_n| + 2 mu)) (twice the estimate with the acceleration at n, or after a friction
     flip, held), and a Zener rod's force by at most its glassy modulus G(0) = eps max(1, tau_x / tau_f) times
     that (its relaxation modulus decreases from G(0)). This ignores the recovery of an earlier unloading,
-    which can raise the force after a re-contact or a friction switch. A Kelvin-Voigt rod has no glassy
-    modulus: always."""
+    which can raise the force after a re-contact or a friction switch. (A Kelvin-Voigt rod has no t_r and
+    no graded layer: never asked.)"""
     if ri[i, RI_HAS_SL] == 0:
         return False
     trel = rp[i, RP_TREL]
     if not (trel > h and cfg[CF_THETA] * trel < h):
         return False
-    if rp[i, RP_KIND] != KIND_ZENER:
-        return True
     L = 3.0 * trel
     dy = 2.0 * L * (abs(nodes[ND_V, n]) + L * (abs(nodes[ND_A, n]) + 2.0 * cfg[CF_MU]))
     g0 = rp[i, RP_EPS] * max(1.0, rp[i, RP_TAU_X] / rp[i, RP_TAU_F])
