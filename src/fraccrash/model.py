@@ -393,15 +393,18 @@ ADAPTIVE_STEPS = 8.0
 t_end / dt (measured 0.7 ... 5.5 on the paper's and the randomized models, docs/numerics.md)."""
 
 
+def _tightest(rtol: float | None, atol: float | None) -> float | None:
+    """min(rtol, atol) over the tolerances given (None or 0: not given); None with fixed steps."""
+    tols = [v for v in (rtol, atol) if v is not None and v > 0.0]
+    return min(tols) if tols else None
+
+
 def expected_steps(dt: float, t_end: float, rtol: float | None = None, atol: float | None = None) -> float:
     """Steps a run is expected to take at most: t_end / dt with fixed steps; with a tolerance (both
     dimensionless; a missing one takes the other's value) t_end / dt + ADAPTIVE_STEPS t_end / sqrt(min(rtol,
     atol)). The memory check and pt2's node reserve both use it."""
-    steps = t_end / dt
-    tols = [v for v in (rtol, atol) if v is not None and v > 0.0]
-    if tols:
-        steps += ADAPTIVE_STEPS * t_end / math.sqrt(min(tols))
-    return steps
+    tol = _tightest(rtol, atol)
+    return t_end / dt + (0.0 if tol is None else ADAPTIVE_STEPS * t_end / math.sqrt(tol))
 
 
 def check_run_memory(n_rods: int, dt: float, t_end: float, field: str = "dt",
@@ -419,8 +422,8 @@ def check_run_memory(n_rods: int, dt: float, t_end: float, field: str = "dt",
     have = available_memory()
     if have is not None and need > have:
         sdt, st, u = shown if shown is not None else (dt, t_end, "")
-        if steps > t_end / dt * (1.0 + 1e-12):
-            tol = min(v for v in (rtol, atol) if v is not None and v > 0.0)
+        tol = _tightest(rtol, atol)
+        if tol is not None:
             raise InputError(tol_field, f"a run to t_end = {st:g}{u} with tolerance {tol:g} takes up to about "
                              f"{steps:.3g} steps and needs about {format_bytes(need)} of memory; "
                              f"{format_bytes(have)} is available: use a larger tolerance or a smaller t_end")

@@ -221,6 +221,16 @@ def add_tolerance_options(p) -> None:
                    "unit; --rtol defaults to it)")
 
 
+def tolerance_field(args) -> str:
+    """Where a run's tolerance came from, for messages: the flag given (--rtol before --atol), else the model
+    file's field."""
+    if getattr(args, "rtol", None) is not None:
+        return "--rtol"
+    if getattr(args, "atol", None) is not None:
+        return "--atol"
+    return "simulation.rtol"
+
+
 def tolerance_overrides(args, model, scheme: str | None):
     """The model with --rtol / --atol as its ``[simulation] rtol / atol`` (checked, and refused for a scheme
     with fixed steps only, before any work); the model unchanged without them."""
@@ -233,7 +243,7 @@ def tolerance_overrides(args, model, scheme: str | None):
     if tols is None:
         return model
     name = scheme if scheme is not None else model.simulation.scheme
-    check_tolerance_support(get_scheme(name), "rtol" if args.rtol is not None else "atol")
+    check_tolerance_support(get_scheme(name), tolerance_field(args))
     sim = dataclasses.replace(model.simulation, scheme=name, rtol=tols[0], atol=tols[1])
     return dataclasses.replace(model, simulation=sim)
 
@@ -265,9 +275,7 @@ def run_overrides(args, model, text_columns: int = 0) -> tuple[float | None, flo
     sim = model.simulation
     check_run_memory(len(model.rods), dt_user / scale, t_end_user / scale, field=flag_dt,
                      shown=(dt_user, t_end_user, u), extra_per_step=60.0 * text_columns, rtol=sim.rtol,
-                     atol=sim.atol, tol_field=("--rtol" if getattr(args, "rtol", None) is not None else
-                                               "--atol" if getattr(args, "atol", None) is not None else
-                                               "simulation.rtol"))
+                     atol=sim.atol, tol_field=tolerance_field(args))
     dt = None if args.dt is None else dt_user / scale
     t_end = None if getattr(args, "t_end", None) is None else t_end_user / scale
     return dt, t_end

@@ -35,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from ..schemes import check_tolerance_support, get_scheme
     from ..simulate import simulate
     from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, figure_bytes,
-                          json_bytes, run_overrides, time_unit, tolerance_overrides, write_outputs, wrote)
+                          json_bytes, run_overrides, time_unit, tolerance_field, tolerance_overrides,
+                          write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "compare")
     model = load_model(args.model)
@@ -47,10 +48,10 @@ def run(args: argparse.Namespace) -> int:
     for s in schemes:
         check_scheme(s, "--schemes")
     # a tolerance (--rtol / --atol, or the model file's): every listed scheme must take one, refused before any work
-    for s in schemes:
-        model = tolerance_overrides(args, model, s)
-        if model.simulation.rtol is not None:
-            check_tolerance_support(get_scheme(s), "simulation.rtol")
+    model = tolerance_overrides(args, model, schemes[0])
+    if model.simulation.rtol is not None:
+        for s in schemes:
+            check_tolerance_support(get_scheme(s), tolerance_field(args))
     if args.dt is None:
         steps_user = [model.simulation.dt * scale]
     else:

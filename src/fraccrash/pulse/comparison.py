@@ -148,7 +148,7 @@ class Comparison:
 
 
 def _start(rods: int, law: str, eps0: float, t_engage: float, t_end: float, dt: float,
-           tols: tuple[float, float] | None = None) -> tuple[Model, list[str]]:
+           rtol: float | None = None, atol: float | None = None) -> tuple[Model, list[str]]:
     alpha = 0.7 if law == "fractional-zener" else 1.0
     tau_f = 0.0 if law == "kelvin-voigt" else 1e-3
     share = eps0 / rods
@@ -156,8 +156,7 @@ def _start(rods: int, law: str, eps0: float, t_engage: float, t_end: float, dt: 
     if rods == 2:
         rod_list.append(Rod(name="r2", alpha=alpha, tau_x=0.01, tau_f=tau_f, eps=share, engage_time=t_engage))
     model = Model(rods=tuple(rod_list), friction=Friction(mu=0.3, active="after-approach"),
-                  simulation=Simulation(t_end=t_end, dt=dt, rtol=None if tols is None else tols[0],
-                                        atol=None if tols is None else tols[1]))
+                  simulation=Simulation(t_end=t_end, dt=dt, rtol=rtol, atol=atol))
     free = []
     for r in rod_list:
         free += [f"{r.name}.eps", f"{r.name}.tau_x"]
@@ -249,7 +248,7 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
 
     if not (math.isfinite(dt_s) and dt_s > 0):
         raise InputError("dt_s", f"must be > 0, got {dt_s:g}")
-    tols = check_tolerances(rtol, atol)
+    check_tolerances(rtol, atol)   # named as the arguments (a Simulation would say simulation.rtol)
     data = comparison_data(p, m, units, spacing_s)
     if len(data) < 12:
         raise InputError("data", f"only {len(data)} points in the impact at {spacing_s * 1e3:g} ms spacing: the "
@@ -265,7 +264,7 @@ def compare_models(p: ProcessedPulse, m: PulseMetrics, units: SIUnits, *, spacin
     fits = []
     done: dict[tuple, object] = {}
     for i, (name, rods, law, slide, mu) in enumerate(plan, start=1):
-        model, free = _start(rods, law, eps0, t_engage, t_last, dt, tols)
+        model, free = _start(rods, law, eps0, t_engage, t_last, dt, rtol, atol)
         model, free, extra = _slider_start(model, free, rods, slide, mu, f_mean, eps0)
         bounds = {f"r{j}.eps": EPS_BOUNDS for j in range(1, rods + 1)} | extra
         # every Zener candidate also starts from the best fit done so far of a model it nests (as many rods,
