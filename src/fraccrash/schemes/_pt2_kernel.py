@@ -49,6 +49,8 @@ RHO_TRAP = 1e3
 BE_MAX = 1e-3
 KV_GRADE_T = 0.01
 """Length of the algebraically graded mesh t_k = t_c + T (k/M)^r after a fractional Kelvin-Voigt contact."""
+NOISE_FLOOR = 2.2e-10
+"""Rounding (2.2e-16) over the force error allowed (1e-6), relative: sets an unresolved layer's first step."""
 RHO_EXP = 1e4
 """The finest graded step, relative to dt: a layer thinner than this is integrated inside one step."""
 
@@ -534,7 +536,8 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     """Start the geometric grading at node n1 (time tn) for a stiff rod i (theta t_r < h): steps from
     max(theta t_r, GRADE_FLOOR h), growing by the grading ratio to h (see _advance_grading). With
     ``unresolved`` (a contact or re-contact) a Zener rod whose layer no step resolves starts with an
-    L-stable step (RP_UNRESOLVED, see _history).
+    L-stable step (RP_UNRESOLVED, see _history). Such a layer that starts loaded (y != 0: a re-contact or a
+    friction switch) starts no finer than NOISE_FLOOR allows (below).
 
     ``fine`` (a slider rod that may yield in the layer, see _yield_in_layer; then h < t_r): the steps scale
     with h instead, from theta h with ratio 1 + (ratio - 1) h / t_r, over the same ~3 t_r. A yield inside
@@ -551,7 +554,17 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     if not (trel >= 0.0 and theta * trel < h):
         return
     ri[i, RI_GR_ON] = 1
-    rp[i, RP_GR_STEP] = max(theta * trel, GRADE_FLOOR * h)
+    first = max(theta * trel, GRADE_FLOOR * h)
+    if theta * trel < GRADE_FLOOR * h and rp[i, RP_Y] != 0.0:
+        # a Zener rod whose layer no step resolves: in a step tau its force A y + B is the difference of terms
+        # ~ eps tau_x y / c0, c0 = tau^alpha / Gamma(alpha + 2) (alpha = 1: 2 eps tau_x y / tau), so rounding
+        # leaves it a relative error ~ 2.2e-16 tau_x / c0. Steps of 1e-9 dt made that error as large as the
+        # force (tau_x = 65: 4e-3 of 1e-2) and faked separations and re-contacts by the thousand, each of which
+        # restarted the layer; the first step is therefore at least the one where that error is 1e-6. A first
+        # contact (y = 0) keeps the fine start: there A y + B has no large terms
+        al = rp[i, RP_ALPHA]
+        first = max(first, min((math.gamma(al + 2.0) * NOISE_FLOOR * rp[i, RP_TAU_X]) ** (1.0 / al), h))
+    rp[i, RP_GR_STEP] = first
     rp[i, RP_GR_RATIO] = cfg[CF_RATIO]
     rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
     if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:

@@ -70,7 +70,9 @@ when every rod has left the wall after the approach), discretised at second orde
 Order 2 in dt for x(t) over the whole impact, events included, for every admissible rod
 (docs/numerics.md has the measured orders). For a rod whose layer no step resolves
 (theta t_r < GRADE_FLOOR dt), the graded steps shorter than BE_MAX dt take m constant over the step, so an
-unresolved contact does not excite the product-trapezoidal relaxation's parasitic root near -alpha.
+unresolved contact does not excite the product-trapezoidal relaxation's parasitic root near -alpha; such a
+layer that starts loaded (a friction switch or re-contact, y != 0) starts at the step where rounding in
+f = A y + B is 1e-6 of the force (NOISE_FLOOR), not at GRADE_FLOOR dt, where it faked separations.
 After a contact the solution has (t - t_c)^(1+alpha) terms; the
 product-trapezoidal error for them is O(h^2 t^(2 alpha - 1)), singular in f but integrable, so x keeps
 order 2. Output: the grid is the nominal grid k dt plus the event and grading nodes; v, a are nodal
