@@ -25,6 +25,7 @@ import fraccrash as fc
 from fraccrash.model import Friction, Model, Rod, Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from eoc import EOCRecorder  # noqa: E402
 from references.kelvin_voigt import kv_reference  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -88,3 +89,17 @@ def test_events_and_x_match_the_kelvin_voigt_reference(seed):
     tt = r.t[r.t <= min(r.t[-1], ref.segments[-1][1])]
     assert np.max(np.abs(r.x[: tt.size] - ref.state(tt)[0])) < 2e-7
     assert r.t.size < 1.2 * T_END / DT + 100 and r.invariants.ok, r.message
+
+
+@pytest.mark.parametrize("seed", [1, 3, 8])   # a capture, and two separations after the friction switch
+def test_x_converges_at_order_two_through_the_loaded_layers(seed):
+    # measured over seeds 0-9: slopes 1.92-2.00, errors 5.4e-10 ... 1.3e-8 at dt = 5e-5
+    model, rods, mu = _draw(seed)
+    ref = kv_reference(rods, mu, "after-approach", T_END)
+    rec = EOCRecorder("x")
+    for dt in (4e-4, 2e-4, 1e-4, 5e-5):
+        r = fc.simulate(model, dt=dt)
+        tt = r.t[r.t <= min(r.t[-1], ref.segments[-1][1])]
+        rec.add(dt, float(np.max(np.abs(r.x[: tt.size] - ref.state(tt)[0]))))
+    assert 1.85 <= rec.order <= 2.3, rec.table()
+    assert rec.errors[-1] < 2e-8, rec.table()
