@@ -8,9 +8,11 @@ rounding made it as large as the force. That faked separations and re-contacts b
 which restarted the layer (the model of the first test took 95 s and logged 1,963 re-contacts). Such a
 layer now starts where that error is 1e-6 of the force (``_pt2_kernel.NOISE_FLOOR``).
 
-Known and not fixed: pt2 may still log a separation and a re-contact of such a rod at one and the same
-instant before its true separation (the force touching 0 at a node). No time passes between the two, x is
-unaffected (it matches the reference to < 1e-7), and the second test removes such pairs before comparing.
+Known and not fixed: once excited, the product trapezoid's parasitic root near -alpha ~ -1 is not damped for
+such a rod, so its force rings from node to node after the block's stop (by up to ~2e-3 on forces of 3e-3 ...
+4e-2 here) while x stays second order; a low swing near the separation can make pt2 log a separation and a
+re-contact at one and the same instant. No time passes between the two, x is unaffected (it matches the
+reference to < 2e-7), and the second test removes such pairs before comparing; forces are not compared.
 """
 
 from __future__ import annotations
