@@ -554,8 +554,9 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     if not (trel >= 0.0 and theta * trel < h):
         return
     ri[i, RI_GR_ON] = 1
+    no_step_resolves = theta * trel < GRADE_FLOOR * h
     first = max(theta * trel, GRADE_FLOOR * h)
-    if theta * trel < GRADE_FLOOR * h and rp[i, RP_Y] != 0.0:
+    if no_step_resolves and rp[i, RP_Y] != 0.0:
         # a Zener rod whose layer no step resolves: in a step tau its force A y + B is the difference of terms
         # ~ eps tau_x y / c0, c0 = tau^alpha / Gamma(alpha + 2) (alpha = 1: 2 eps tau_x y / tau), so rounding
         # leaves it a relative error ~ 2.2e-16 tau_x / c0. Steps of 1e-9 dt made that error as large as the
@@ -567,7 +568,7 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     rp[i, RP_GR_STEP] = first
     rp[i, RP_GR_RATIO] = cfg[CF_RATIO]
     rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
-    if unresolved and rp[i, RP_KIND] == KIND_ZENER and theta * trel < GRADE_FLOOR * h:
+    if unresolved and rp[i, RP_KIND] == KIND_ZENER and no_step_resolves:
         rp[i, RP_UNRESOLVED] = n1 + 1.0
 
 
