@@ -29,6 +29,20 @@ try:  # pragma: no cover - exercised by the environment, not by branches
 except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
+HAVE_NO_REFCOUNT = False
+"""numba's CPU target takes ``_nrt=False`` (compile without its runtime: no reference counting). The pt2
+kernels are built so: they only read and write arrays their caller owns, and the atomic reference counts
+numba keeps for every array passed to a helper, and every view of one, were about a quarter of their time
+(measured with perf on the paper's two-rod model: NRT_incref and NRT_decref were the two hottest
+instructions). An underscore option of numba's, so it is only used where numba has it."""
+if HAVE_NUMBA:  # pragma: no branch
+    try:
+        from numba.core.cpu import CPUTargetOptions as _CPUTargetOptions
+
+        HAVE_NO_REFCOUNT = hasattr(_CPUTargetOptions, "_nrt")
+    except ImportError:  # pragma: no cover - a numba without that module
+        HAVE_NO_REFCOUNT = False
+
 
 def _one_compilation_per_type(dispatcher):
     """Make ``dispatcher`` drop literal values from the argument types it is typed (and compiled) with."""
@@ -43,15 +57,20 @@ def _one_compilation_per_type(dispatcher):
     return dispatcher
 
 
-def njit(*args, helper: bool = False, **kwargs):
+def njit(*args, helper: bool = False, refcount: bool = True, **kwargs):
     """``numba.njit`` with caching on and one compilation per argument type, or a no-op without numba.
 
     ``helper=True``: the function is only called from compiled code (it cannot be called from Python).
+    ``refcount=False``: the function allocates no array and returns none, so numba's runtime reference
+    counting (an atomic increment and decrement for every array argument, view and slice) is left out;
+    see HAVE_NO_REFCOUNT.
     """
     if HAVE_NUMBA:
         kwargs.setdefault("cache", True)
         if helper:
             kwargs.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+        if not refcount and HAVE_NO_REFCOUNT:
+            kwargs["_nrt"] = False
         made = _numba_njit(*args, **kwargs)
         if args and callable(args[0]):
             return _one_compilation_per_type(made)

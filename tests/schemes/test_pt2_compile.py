@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import fraccrash as fc
-from fraccrash._jit import HAVE_NUMBA, compile_helpers, signature
+from fraccrash._jit import HAVE_NO_REFCOUNT, HAVE_NUMBA, compile_helpers, signature
 from fraccrash.model import Friction, Model, Rod, Simulation
 from fraccrash.schemes import _pt2_kernel as K
 
@@ -93,3 +93,15 @@ def test_first_run_compiles_on_two_cores_with_the_same_numbers(tmp_path):
     r = fc.simulate(fc.load_model(path), dt=1e-3)
     assert np.array_equal(first["x"], r.x) and np.array_equal(first["f"], [list(v) for v in r.forces.values()])
 
+
+
+@pytest.mark.skipif(not HAVE_NO_REFCOUNT, reason="this numba has no _nrt option")
+def test_pt2_kernels_compile_without_reference_counting():
+    # every compiled function of the kernel (and the event recorder) only reads and writes arrays its caller
+    # owns: numba's atomic reference counts were about a quarter of a run's time (perf, issue 14)
+    from fraccrash.schemes._codes import record_event
+
+    fc.simulate(MODELS[0])
+    for name, d in list(_dispatchers().items()) + [("record_event", record_event)]:
+        if d.py_func.__module__ == K.__name__ or name == "record_event":
+            assert d.targetoptions.get("_nrt") is False, name

@@ -48,7 +48,7 @@ STATUS = {ST_T_END: Status.T_END, ST_CAPTURE: Status.CAPTURE, ST_SEPARATION: Sta
 """Kernel stop codes -> the result's :class:`~fraccrash.result.Status`."""
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def record_event(ev_t, ev_kind, ev_rod, count, t, kind, rod):
     """Append an event to the kernel's buffers (counting past their end, so overflow is detectable)."""
     if count < ev_t.size:

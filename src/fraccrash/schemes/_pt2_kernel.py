@@ -5,8 +5,10 @@ Runs as plain Python under ``NUMBA_DISABLE_JIT=1`` (same numbers, tested).
 The kernel's state is named: the Python wrapper allocates a few arrays (settings ``cfg``, rod parameters
 and state ``rp`` / ``ri``, memory modes ``soe``, memory variables ``mem``, the grid ``nodes``, rod
 outputs ``rout``, event candidates, the tentative step ``wk``) whose rows or columns are the module
-constants below (``RP_EPS``, ``ND_T``, ...). ``run_pt2`` keeps the per-step work (what every step does)
-in its own body, since every array passed to a compiled call costs two reference-count updates, and
+constants below (``RP_EPS``, ``ND_T``, ...). Every function here is compiled without numba's reference
+counting (``refcount=False``, see ``fraccrash._jit.HAVE_NO_REFCOUNT``): they only read and write arrays the
+wrapper owns, and the atomic count updates for every array argument and view were about a quarter of a
+run's time. ``run_pt2`` keeps the per-step work (what every step does) in its own body and
 calls helpers for what happens at events: a rod's contact (``_engage``), re-contact (``_recontact``),
 the graded steps after them (``_grade_layer``, ``_kv_grade_start``), the event search (``_illinois``),
 an event at the step's start (``_event_at_node``), the located events (``_apply_hits``) and a stop of the
@@ -174,7 +176,7 @@ _C_YIELD = 5     # a locked slider starts to slip: psi = f_trial - (f_y + H p)
 _C_YIELD_END = 6  # a slipping slider locks (the rod unloads): psi = -p' at the step's end (see _psi)
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def pt_weights(ka, rga, a, b):
     """Product-trapezoidal weights (w_left, w_right) of the interval [t - a, t - b] for I^ka at t.
 
@@ -214,7 +216,7 @@ def pt_weights(ka, rga, a, b):
     return wl, wr
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i."""
     if rp[i, RP_NOMEM] != 0.0:
@@ -254,7 +256,7 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
     return acc, wr
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _relax_moments(rho):
     """M_k = int_0^1 rho exp(-rho (1 - w)) w^k dw for k = 0, 1, 2 (stable for every rho > 0)."""
     if rho < 0.5:
@@ -278,7 +280,7 @@ def _relax_moments(rho):
     return m0, m1, m2
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
     """(A, B) with f_{n+1} = A y_{n+1} + B for a standard (alpha = 1) Zener rod over a step tau.
 
@@ -312,14 +314,14 @@ def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
     return (1.0 - b) * At + b * Ae, (1.0 - b) * Bt + b * Be
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _kv_pushing(engaged, kind, contact_n, f1, p1, pn):
     """A Kelvin-Voigt rod in contact over the whole step (at node n and pushing at its end) whose slider,
     if any, did not slip (scalars: a helper taking the arrays cost ~40 ns a call)."""
     return engaged != 0 and kind == KIND_KV and contact_n != 0.0 and f1 > 0.0 and p1 == pn
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     """One tentative step of size tau from node n (nothing committed). Returns (x1, v1, a1).
 
@@ -492,7 +494,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     return x1, v1, a1
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _kv_grade_start(i, tc, h, t_end, kv_t, rp, ri):
     """Start the graded mesh t_k = tc + T (k/M)^r, r = 2/(2 - alpha), after a contact of a fractional
     Kelvin-Voigt rod (force ~ (t - tc)^(1 - alpha)): its first step is O(h^r), so the trapezoidal
@@ -509,7 +511,7 @@ def _kv_grade_start(i, tc, h, t_end, kv_t, rp, ri):
     rp[i, RP_AG_T] = T
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
     """Can rod i's slider reach its yield force f_y + H p inside the layer that starts at node n (its force
     f there)? Asked only where the layer would be graded from theta t_r and dt does not resolve it
@@ -531,7 +533,7 @@ def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
     return f + g0 * dy >= rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
     """Start the geometric grading at node n1 (time tn) for a stiff rod i (theta t_r < h): steps from
     max(theta t_r, GRADE_FLOOR h), growing by the grading ratio to h (see _advance_grading). With
@@ -572,7 +574,7 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
         rp[i, RP_UNRESOLVED] = n1 + 1.0
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _kv_cap(i, f, y, yd, rp):
     """An alpha = 1 Kelvin-Voigt rod's force jump at a contact or re-contact, f = eps (y + tau_x y'), against
     its slider: above f_y + H p the slider slips from that node on, so the force is capped there and
@@ -584,7 +586,7 @@ def _kv_cap(i, f, y, yd, rp):
     return f, yd, False
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _gref(rp, i):
     """The reference position of rod i's viscoelastic part: its gap, plus its plastic set with a slider."""
     if rp[i, RP_FY] < math.inf:
@@ -592,7 +594,7 @@ def _gref(rp, i):
     return rp[i, RP_GREF]
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     """Event functions, normalised so that the event has happened when psi > 0.
 
@@ -628,7 +630,7 @@ def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     return -s * v1
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _psi_of(c, s, x1, v1, tau, h, rp, wk, cand):
     """Event function of candidate c for the tentative step in ``wk`` ending at (x1, v1)."""
     rc = max(cand[CA_ROD, c], 0)   # a stop has no rod (-1); its psi reads none of the rod values
@@ -645,7 +647,7 @@ STEP_PER_UNIT_TIME = 1.0
 """The local error in x allowed per unit (dimensionless) time, relative to the tolerance."""
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _step_error(tau, xn, x1, an, a1, rtol, atol):
     """Error-controlled stepping: (err, le_x) for the tentative step of size tau from node n.
 
@@ -661,13 +663,13 @@ def _step_error(tau, xn, x1, an, a1, rtol, atol):
     return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
 
 
-@njit(inline="always")
+@njit(inline="always", refcount=False)
 def _ag_node(tc, T, k, M, r):
     """Node k of the algebraically graded mesh tc + T (k/M)^r (see _kv_grade_start)."""
     return tc + T * (k / M) ** r
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _init_uniform(h, rp, ri, soe):
     """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
     of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
@@ -693,7 +695,7 @@ def _init_uniform(h, rp, ri, soe):
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * math.exp(-2.0 * z)
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev, grade):
     """Rod i touches the wall at node n (its RP_GREF set by the caller): its memory starts here (y = 0,
     m = 0, or y' = v for a Kelvin-Voigt rod); an alpha = 1 Kelvin-Voigt rod's force jumps to
@@ -733,7 +735,7 @@ def _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev
     return nev
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _recontact(i, n1, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev):
     """Rod i's free end meets the wall again at node n1: a Kelvin-Voigt rod's y' jumps to the block
     velocity (an alpha = 1 one's force to eps (y + tau_x v), against its slider); the contact layer is
@@ -761,7 +763,7 @@ def _recontact(i, n1, cfg, nodes, rp, ri, mem, rout, ev_t, ev_kind, ev_rod, nev)
     return nev
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _illinois(c, p0, p1, tau, n, q_now, stuck, s, cfg, nodes, rp, ri, soe, mem, wk, so, cand):
     """The instant in the step where candidate c's event function (p0 <= 0 at node n, p1 > 0 after tau)
     turns positive: the Illinois method (modified regula falsi, keeping the event side) on the step map,
@@ -796,7 +798,7 @@ def _illinois(c, p0, p1, tau, n, q_now, stuck, s, cfg, nodes, rp, ri, soe, mem, 
     return hi
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _event_at_node(c, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind, ev_rod, nev):
     """Candidate c happens at node n itself (e.g. x_n equals a rod's gap, or a rod is at its yield force
     and loads further): apply it there; the caller re-takes the step. Returns the event count."""
@@ -826,7 +828,7 @@ def _event_at_node(c, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind
     return nev
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_rod, nev):
     """The located events of the step that ended at node n1 (contacts excepted): separation, re-contact,
     yield onset and end, the block's stop. Returns (event count, a force jumped at n1, the block stopped)."""
@@ -858,7 +860,7 @@ def _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_r
     return nev, changed, stop_hit
 
 
-@njit(helper=True)
+@njit(helper=True, refcount=False)
 def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rout, rp, ri, ev_t, ev_kind, ev_rod,
           nev):
     """The block stops at node n1 (rods' total force F there): the approach ends at the first stop after a
@@ -902,7 +904,7 @@ def _stop(n1, F, s, activated, approach_ended, ever_contact, cfg, nodes, rout, r
     return nev, s, q_now, activated, approach_ended, stuck, done
 
 
-@njit
+@njit(refcount=False)
 def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t, ev_kind, ev_rod, sp):
     """Integrate from t = 0 to t_end or the end of the impact on an event-fitted grid.
 
