@@ -323,3 +323,21 @@ def test_an_error_controlled_run_too_large_for_memory_is_refused(tmp_path, capsy
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "simulation.rtol: a run to t_end = 50" in err[0] and not (tmp_path / "o").exists()
+
+
+def test_ladder_rows_kept_between_runs_change_no_bit():
+    # error-controlled runs keep their SOE array (the modes' updates over each ladder step) for the next run
+    # with the same dt and kernels: a run must give the same bits whichever runs filled it before
+    from fraccrash.schemes import pt2
+
+    model = load_model(ROOT / "examples" / "paper-two-rod-fractional.toml")
+    other = model.with_values({"friction.mu": 0.5, "short.engage_time": 0.03})
+    pt2._LADDER.__dict__.clear()
+    first = fc.simulate(model, dt=1e-3, rtol=1e-6)
+    fc.simulate(other, dt=1e-3, rtol=1e-7)      # other steps: more ladder rows filled
+    fc.simulate(model, dt=2e-3, rtol=1e-6)      # another dt: another array
+    again = fc.simulate(model, dt=1e-3, rtol=1e-6)
+    assert len(pt2._LADDER.arrays) == 2
+    for name in ("t", "x", "v", "a"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
+    assert np.array_equal(first.forces["short"], again.forces["short"])

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 
 from .._jit import njit
 from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_RECONTACT,  # noqa: F401
@@ -104,7 +105,7 @@ RP_TREL = 24        # relaxation time t_r = tau_f^(1/alpha) for the graded layer
 RP_ALPHA = 25
 RP_GAPN = 26        # free-end gap (the separation / re-contact event function) at node n
 RP_GR_STEP = 27     # current graded step after a contact / friction switch
-RP_GR_NEXT = 28     # the next graded node
+RP_GR_NEXT = 28     # the next graded node (error-controlled steps: the layer's start)
 RP_AG_TC = 29       # algebraic grading t_c + T (k/M)^r of a fractional Kelvin-Voigt rod: t_c, r, T
 RP_AG_R = 30
 RP_AG_T = 31
@@ -145,6 +146,18 @@ SOE_E = 4
 SOE_P0 = 5
 SOE_P1 = 6
 N_SOE = 7
+# soe[N_SOE + N_LV j + LV_*, i, :] (error-controlled runs only): the exact update of rod i's modes over the step
+# of the ladder's level j, h 2^(-j / LV_PER_OCTAVE) (see _level); LV_P0 of mode 0 is 0 until it is filled
+LV_E = 0            # exp(-lambda L)
+LV_P0 = 1           # L phi0(lambda L), L phi1(lambda L)
+LV_P1 = 2
+N_LV = 3
+LV_PER_OCTAVE = 8
+N_LEVELS = 256
+"""Levels of the step ladder (down to h 2^-32): error-controlled steps are levels, so each step's exact SOE
+update is computed once per run and level instead of once per step (issue 14)."""
+LEVEL_FACTORS = np.array([2.0 ** (-j / LV_PER_OCTAVE) for j in range(N_LEVELS)])
+"""2^(-j / LV_PER_OCTAVE), j < N_LEVELS (a constant of the compiled code)."""
 # mem[:, i, n]: the memory variable m of rod i at node n, left and right of the node
 MEM_L = 0
 MEM_R = 1
@@ -174,6 +187,58 @@ _C_STOP = 3
 _C_STOP0 = 4     # a stop in a step that starts at v = 0 (slip from rest): psi = -s v / tau
 _C_YIELD = 5     # a locked slider starts to slip: psi = f_trial - (f_y + H p)
 _C_YIELD_END = 6  # a slipping slider locks (the rod unloads): psi = -p' at the step's end (see _psi)
+
+
+@njit(inline="always", refcount=False)
+def _level_len(j, h):
+    """The step of level j of the ladder: h 2^(-j / LV_PER_OCTAVE) (always computed this way, so equal bits)."""
+    return h * LEVEL_FACTORS[j]
+
+
+@njit(inline="always", refcount=False)
+def _level(L, h):
+    """The level j whose step is L (to 1e-10 relative: t_{n+1} - t_n rounds a level step), else -1."""
+    if not L > 0.0:
+        return -1
+    j = int(math.floor(LV_PER_OCTAVE * math.log2(h / L) + 0.5))
+    if j < 0 or j >= N_LEVELS or abs(_level_len(j, h) - L) > 1e-10 * L:
+        return -1
+    return j
+
+
+@njit(inline="always", refcount=False)
+def _level_below(tau, h):
+    """The largest ladder step <= tau (tau itself below the ladder's last level)."""
+    j = int(math.ceil(LV_PER_OCTAVE * math.log2(h / tau) - 1e-9))
+    if j < 0:
+        return h
+    if j >= N_LEVELS:
+        return tau
+    return _level_len(j, h)
+
+
+@njit(inline="always", refcount=False)
+def _graded_start(tn, step, cfg):
+    """RP_GR_NEXT of a layer that starts at tn with the graded step ``step``: its first node tn + step, or with
+    error-controlled steps the layer's start tn (there the graded step caps the step, see run_pt2)."""
+    if cfg[CF_RTOL] > 0.0 or cfg[CF_ATOL] > 0.0:
+        return tn
+    return tn + step
+
+
+@njit(helper=True, refcount=False)
+def _level_row(i, j, h, ri, soe):
+    """The first soe row of level j's update for rod i (LV_* added to it), filled on first use."""
+    row = N_SOE + N_LV * j
+    if soe[row + LV_P0, i, 0] == 0.0:
+        L = _level_len(j, h)
+        for l in range(ri[i, RI_K]):
+            z = soe[SOE_LAM, i, l] * L
+            p0, p1 = phi_coeffs(z)
+            soe[row + LV_E, i, l] = math.exp(-z)
+            soe[row + LV_P0, i, l] = L * p0
+            soe[row + LV_P1, i, l] = L * p1
+    return row
 
 
 @njit(helper=True, refcount=False)
@@ -217,8 +282,9 @@ def pt_weights(ka, rga, a, b):
 
 
 @njit(helper=True, refcount=False)
-def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
-    """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i."""
+def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
+    """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i. ``ja``, ``jb``: the
+    ladder levels of the step and of the one before it (-1: none, or fixed steps; see _level)."""
     if rp[i, RP_NOMEM] != 0.0:
         return 0.0, 1.0
     mL = mem[MEM_L]
@@ -241,9 +307,16 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem):
         return acc, rp[i, RP_W1R]
     acc = 0.0
     if use_soe and p > st:
-        lag = tnew - t[p]
-        for l in range(K):
-            acc += soe[SOE_W, i, l] * math.exp(-soe[SOE_LAM, i, l] * lag) * soe[SOE_U, i, l]
+        if ja >= 0 and jb >= 0 and p == n - 1:
+            # error-controlled: the modes (at t_p) decay over two ladder steps, from their cached updates
+            ra = _level_row(i, ja, h, ri, soe) + LV_E
+            rb = _level_row(i, jb, h, ri, soe) + LV_E
+            for l in range(K):
+                acc += soe[SOE_W, i, l] * soe[ra, i, l] * soe[rb, i, l] * soe[SOE_U, i, l]
+        else:
+            lag = tnew - t[p]
+            for l in range(K):
+                acc += soe[SOE_W, i, l] * math.exp(-soe[SOE_LAM, i, l] * lag) * soe[SOE_U, i, l]
     for j in range(p, n):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
@@ -346,6 +419,12 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     bp = wk[WK_BP]
     by = wk[WK_BY]
     tnew = t[n] + tau
+    ja = -1
+    jb = -1
+    if soe.shape[0] > N_SOE and n > 0:
+        # error-controlled: the ladder levels of this step and the last (see _history)
+        ja = _level(tau, h)
+        jb = _level(t[n] - t[n - 1], h)
     for i in range(R):
         if ri[i, RI_ENGAGED] == 0:
             continue
@@ -359,7 +438,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
             if rp[i, RP_FY] < math.inf:
                 by[i] = bp[i] + (rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]) / A[i]
             continue
-        H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem)
+        H, c0 = _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb)
         if rp[i, RP_KIND] == KIND_ZENER:
             den = rp[i, RP_TAU_F] + c0
             A[i] = ep * (tx + c0) / den
@@ -551,7 +630,7 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
         ri[i, RI_GR_ON] = 1
         rp[i, RP_GR_STEP] = theta * h
         rp[i, RP_GR_RATIO] = 1.0 + (cfg[CF_RATIO] - 1.0) * h / trel
-        rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
+        rp[i, RP_GR_NEXT] = _graded_start(tn, rp[i, RP_GR_STEP], cfg)
         return
     if not (trel >= 0.0 and theta * trel < h):
         return
@@ -569,7 +648,7 @@ def _grade_layer(i, n1, tn, h, cfg, unresolved, fine, rp, ri):
         first = max(first, min((math.gamma(al + 2.0) * NOISE_FLOOR * rp[i, RP_TAU_X]) ** (1.0 / al), h))
     rp[i, RP_GR_STEP] = first
     rp[i, RP_GR_RATIO] = cfg[CF_RATIO]
-    rp[i, RP_GR_NEXT] = tn + rp[i, RP_GR_STEP]
+    rp[i, RP_GR_NEXT] = _graded_start(tn, rp[i, RP_GR_STEP], cfg)
     if unresolved and rp[i, RP_KIND] == KIND_ZENER and no_step_resolves:
         rp[i, RP_UNRESOLVED] = n1 + 1.0
 
@@ -693,6 +772,31 @@ def _init_uniform(h, rp, ri, soe):
             soe[SOE_P0, i, l] = h * p0
             soe[SOE_P1, i, l] = h * p1
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * math.exp(-2.0 * z)
+
+
+@njit(helper=True, refcount=False)
+def _init_level(j, h, rp, ri, soe):
+    """_init_uniform for the ladder's level j (error-controlled steps), its SOE update from the level's rows."""
+    L = _level_len(j, h)
+    for i in range(rp.shape[0]):
+        rp[i, RP_HU] = L
+        if rp[i, RP_NOMEM] != 0.0:
+            continue
+        ka = rp[i, RP_KA]
+        rga = rp[i, RP_RGA]
+        wl, wr = pt_weights(ka, rga, 2.0 * L, L)
+        rp[i, RP_W2L] = wl
+        rp[i, RP_W2R] = wr
+        wl, wr = pt_weights(ka, rga, L, 0.0)
+        rp[i, RP_W1L] = wl
+        rp[i, RP_W1R] = wr
+        row = _level_row(i, j, h, ri, soe)
+        for l in range(ri[i, RI_K]):
+            e = soe[row + LV_E, i, l]
+            soe[SOE_E, i, l] = e
+            soe[SOE_P0, i, l] = soe[row + LV_P0, i, l]
+            soe[SOE_P1, i, l] = soe[row + LV_P1, i, l]
+            soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * e * e
 
 
 @njit(helper=True, refcount=False)
@@ -961,6 +1065,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     rtol = cfg[CF_RTOL]
     atol = cfg[CF_ATOL]
     adaptive = rtol > 0.0 or atol > 0.0
+    levels = soe.shape[0] > N_SOE   # the step ladder's SOE updates (error-controlled runs, see _level)
     tau_next = h          # error-controlled stepping: the next step to try
 
     n = 0
@@ -998,8 +1103,14 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
         for i in range(R):
             if ri[i, RI_ENGAGED] == 0 and not math.isnan(rp[i, RP_ENGAGE]) and rp[i, RP_ENGAGE] > t[n] + tol_t:
                 target = min(target, rp[i, RP_ENGAGE])
-            if ri[i, RI_GR_ON] != 0 and rp[i, RP_GR_NEXT] > t[n] + tol_t and rp[i, RP_GR_NEXT] < target:
-                target = rp[i, RP_GR_NEXT]
+            if ri[i, RI_GR_ON] != 0:
+                if adaptive:
+                    # error-controlled: the graded step (on the ladder) caps the step; it grows by the ratio each
+                    # time a step of the layer reaches it, so two rods' layers never leave remainders between them
+                    if t[n] >= rp[i, RP_GR_NEXT] - tol_t:
+                        target = min(target, t[n] + _level_below(rp[i, RP_GR_STEP], h))
+                elif rp[i, RP_GR_NEXT] > t[n] + tol_t and rp[i, RP_GR_NEXT] < target:
+                    target = rp[i, RP_GR_NEXT]
             if ri[i, RI_AG_ON] != 0:
                 tg = _ag_node(rp[i, RP_AG_TC], rp[i, RP_AG_T], ri[i, RI_AG_K] + 1.0, ri[i, RI_AG_M], rp[i, RP_AG_R])
                 if tg > t[n] + tol_t and tg < target:
@@ -1081,12 +1192,12 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             err, le_x = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
             if err > 1.0 and tau > GRADE_FLOOR * h:
                 # rejected: nothing is committed; redo the step shorter
-                tau_next = tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err))
+                tau_next = _level_below(tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err)), h)
                 sp[SP_REJECTED] += 1.0
                 continue
             sp[SP_ERR_X] += le_x
             grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
-            prop = min(h, tau * grow)
+            prop = _level_below(min(h, tau * grow), h)   # a step of the ladder (see _level)
             if not (prop >= tau_next and prop < STEP_KEEP * tau_next):
                 tau_next = prop   # else keep the step: its uniform weights are computed (see _init_uniform)
         any_hit = False
@@ -1194,6 +1305,12 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     if abs(dtp - rp[i, RP_HU]) <= 1e-10 * rp[i, RP_HU]:
                         for l in range(ri[i, RI_K]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
+                    elif levels and _level(dtp, h) >= 0:
+                        # a ladder step (not the current one): its update from the level's rows
+                        row = _level_row(i, _level(dtp, h), h, ri, soe)
+                        for l in range(ri[i, RI_K]):
+                            U[i, l] = (soe[row + LV_E, i, l] * U[i, l] + soe[row + LV_P0, i, l] * g0
+                                       + soe[row + LV_P1, i, l] * g1)
                     else:
                         for l in range(ri[i, RI_K]):
                             z = lam[i, l] * dtp
@@ -1207,16 +1324,30 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 ri[i, RI_AG_K] += 1
                 if ri[i, RI_AG_K] >= ri[i, RI_AG_M]:
                     ri[i, RI_AG_ON] = 0
-            if ri[i, RI_GR_ON] != 0 and t[n1] >= rp[i, RP_GR_NEXT] - tol_t:
+            if ri[i, RI_GR_ON] == 0:
+                continue
+            if adaptive:
+                # a step of the layer (not the one that ended where the layer starts) reached the graded step
+                # (t_n + tau - t_n rounds tau by ~1e-16 t_n: a fine step far from t = 0 is only equal to tol_t)
+                g_step = _level_below(rp[i, RP_GR_STEP], h)
+                reached = t[n] >= rp[i, RP_GR_NEXT] - tol_t and tau >= g_step * (1.0 - 1e-9) - tol_t
+            else:
+                reached = t[n1] >= rp[i, RP_GR_NEXT] - tol_t
+            if reached:
                 rp[i, RP_GR_STEP] *= rp[i, RP_GR_RATIO]
                 if rp[i, RP_GR_STEP] >= h:
                     ri[i, RI_GR_ON] = 0
                     rp[i, RP_UNRESOLVED] = 0.0
-                else:
+                elif not adaptive:
                     rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
         if adaptive and use_soe and tau_next != rp[0, RP_HU] and tau_next >= win:
-            # error-controlled steps: the next steps are tau_next long; their uniform weights, once
-            _init_uniform(tau_next, rp, ri, soe)
+            # error-controlled steps: the next steps are tau_next long; their uniform weights, once (a level's
+            # SOE update from its rows)
+            jn = _level(tau_next, h) if levels else -1
+            if jn >= 0:
+                _init_level(jn, h, rp, ri, soe)
+            else:
+                _init_uniform(tau_next, rp, ri, soe)
         n = n1
     if nev > ev_t.size:
         status = ST_EVENT_OVERFLOW
@@ -1226,8 +1357,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
 SIGNATURES = {
     "_illinois": "i8 f8 f8 f8 i8 f8 b1 f8 F1 F2 F2 I2 F3 F3 F2 I1 I2",
     "_zener1_step": "f8 f8 f8 f8 f8 f8 f8 b1",
-    "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3",
+    "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3 i8 i8",
     "_init_uniform": "f8 F2 I2 F3",
+    "_init_level": "i8 f8 F2 I2 F3",
+    "_level_row": "i8 i8 f8 I2 F3",
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
     "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
     "_apply_hits": "i8 i8 F1 F2 F2 I2 F3 F3 I2 F1 I1 I1 i8",
@@ -1239,7 +1372,7 @@ them ahead of it: a wrong entry only costs a second compilation (the test suite 
 CHILD_HELPERS = ["_illinois"]
 """Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
 _illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
-OWN_HELPERS = ["_zener1_step", "_history", "_init_uniform", "_engage", "_event_at_node", "_apply_hits", "_stop",
-               "_psi"]
+OWN_HELPERS = ["_zener1_step", "_level_row", "_history", "_init_uniform", "_init_level", "_engage", "_event_at_node",
+               "_apply_hits", "_stop", "_psi"]
 """Compiled first here: _trial's two callees, which the child then finds in the cache (it needs them only
 after starting up and typing part of _trial; if it gets there first it compiles them itself)."""

@@ -83,6 +83,8 @@ values (a is the value right after the node where friction or a Kelvin-Voigt for
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 
 import numpy as np
 
@@ -97,6 +99,31 @@ from .base import RawTrajectory, Scheme, register_scheme
 MAX_EVENTS = 4096
 MEMORY_MODES = ("soe", "direct")
 ADAPTIVE_WINDOW = 1.0 / 1024.0
+LADDER_CACHE_SIZE = 8
+"""Error-controlled runs keep the SOE array of this many (dt, rods' kernels) per thread between runs: its
+step-ladder rows (the modes' exact update over each level's step, filled as levels are used) are the same
+for every run with the same dt, kernels and window, so a sweep or a fit over other parameters computes them
+once (issue 14). The run's own rows are reset by the kernel itself."""
+_LADDER = threading.local()
+
+
+def _ladder_soe(key: tuple, shape: tuple[int, int, int]) -> np.ndarray:
+    """The SOE array (``shape``) of an error-controlled run with ``key``, kept for the next such run (per
+    thread, so no two runs share one; the last LADDER_CACHE_SIZE keys)."""
+    cache = getattr(_LADDER, "arrays", None)
+    if cache is None:
+        cache = _LADDER.arrays = OrderedDict()
+    arr = cache.get(key)
+    if arr is None or arr.shape != shape:
+        arr = np.zeros(shape)
+        cache[key] = arr
+        while len(cache) > LADDER_CACHE_SIZE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return arr
+
+
 _PARAM_COLUMNS = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
                   K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
 """The rp columns the wrapper fills, in the order of its per-rod parameter rows."""
@@ -130,7 +157,8 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     R = len(rods)
     # history older than win is folded into the SOE modes: one nominal step with fixed steps; with error-
     # controlled steps (shorter than dt) ADAPTIVE_WINDOW dt, so the directly summed window stays a few steps
-    win = dt if rtol == 0.0 and atol == 0.0 else ADAPTIVE_WINDOW * dt
+    adaptive = rtol > 0.0 or atol > 0.0
+    win = ADAPTIVE_WINDOW * dt if adaptive else dt
     # one pass over the rods, in Python scalars (a call's set-up is part of every fit and atlas evaluation)
     params, soes, has_sl, kv_frac = [], [], [], []
     fine_steps = 0.0
@@ -156,6 +184,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
             # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
             fine_steps += math.log(1.0 / grade_theta) * trel / ((grade_ratio - 1.0) * dt)
     Ks = [0 if sk is None else sk.size for sk in soes]
+    ladder_key = (dt, win, t_end, soe_tol, tuple(None if sk is None else p[1] for sk, p in zip(soes, params)))
     Kmax = max([1] + Ks)
     # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
     settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
@@ -180,7 +209,12 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         ri[:, K.RI_K] = Ks
         ri[:, K.RI_HAS_SL] = has_sl
         ri[:, K.RI_KV_FRAC] = kv_frac
-        soe = np.zeros((K.N_SOE, R, Kmax))
+        if adaptive and memory == "soe":
+            # error-controlled runs: the SOE array with the step ladder's rows (see _ladder_soe)
+            soe = _ladder_soe(ladder_key, (K.N_SOE + K.N_LV * K.N_LEVELS, R, Kmax))
+            soe[: K.N_SOE] = 0.0
+        else:
+            soe = np.zeros((K.N_SOE, R, Kmax))
         for i, sk in enumerate(soes):
             if sk is not None:
                 soe[K.SOE_LAM, i, : sk.size] = sk.lam
