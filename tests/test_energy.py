@@ -1,5 +1,6 @@
 """The energy account closes at the scheme's order: KE + sum W_rod + W_friction = 1/2."""
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,10 @@ import pytest
 from eoc import EOCRecorder
 
 import fraccrash as fc
+from fraccrash.result import cumulative_work, friction_work
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "schemes"))
+from test_randomized import random_model  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -45,3 +50,23 @@ def test_pt2_energy_account_closes_to_rounding():
         r = fc.simulate(model, dt=1e-4, t_end=0.3)
         assert np.abs(r.energy.residual).max() < 1e-12, example
         assert r.invariants.checks[4].name == "energy_created" and r.invariants.checks[4].value < 1e-12
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_compiled_account_is_the_documented_quadrature(seed):
+    # the account is computed in one compiled pass (result._account); it must equal, bit for bit, the
+    # documented definitions cumulative_work / friction_work applied to the result's own arrays, for every
+    # rod kind and both schemes (random admissible models, random friction modes)
+    model = random_model(seed)
+    for scheme in ("pt2", "gl"):
+        r = fc.simulate(model, scheme=scheme, dt=2e-3, t_end=min(model.simulation.t_end, 1.0))
+        left = r.forces_left or {}
+        rods = {k: cumulative_work(f, r.x, left.get(k)) for k, f in r.forces.items()}
+        wq = friction_work(r.friction, r.x)
+        ke = 0.5 * r.v**2
+        residual = 0.5 - ke - wq - sum(rods.values(), np.zeros_like(ke))
+        e = r.energy
+        assert np.array_equal(e.kinetic, ke) and np.array_equal(e.friction, wq), scheme
+        assert np.array_equal(e.residual, residual), scheme
+        for k in rods:
+            assert np.array_equal(e.rods[k], rods[k]), (scheme, k)

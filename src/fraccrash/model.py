@@ -290,25 +290,30 @@ class Model:
 
         Setting ``<rod>.gap`` on a rod engaged by time (or the reverse) switches its engagement rule.
         """
-        rods = {r.name: dataclasses.asdict(r) for r in self.rods}
-        friction = dataclasses.asdict(self.friction)
+        # shallow field copies (every field is a scalar or a string); the rods not named keep their object
+        rods = {r.name: r for r in self.rods}
+        changed: dict[str, dict] = {}
+        friction = None
         for dotted, v in values.items():
             owner, key = _split(dotted)
             if owner == "friction":
                 if key != "mu":
                     raise InputError(dotted, "the only numeric friction parameter is friction.mu")
-                friction["mu"] = v
+                friction = v
                 continue
             if owner not in rods:
                 raise InputError(dotted, f"no rod {owner!r} (rods: {', '.join(rods)})")
             if key not in _ROD_NUMERIC:
                 raise InputError(dotted, f"unknown rod parameter {key!r} (one of {', '.join(_ROD_NUMERIC)})")
-            rods[owner][key] = v
+            d = changed.setdefault(owner, {})
+            d[key] = v
             if key == "gap":
-                rods[owner]["engage_time"] = None
+                d["engage_time"] = None
             elif key == "engage_time":
-                rods[owner]["gap"] = None
-        return dataclasses.replace(self, rods=tuple(Rod(**d) for d in rods.values()), friction=Friction(**friction))
+                d["gap"] = None
+        new_rods = tuple(dataclasses.replace(r, **changed[r.name]) if r.name in changed else r for r in self.rods)
+        new_friction = self.friction if friction is None else dataclasses.replace(self.friction, mu=friction)
+        return dataclasses.replace(self, rods=new_rods, friction=new_friction)
 
     @property
     def steps(self) -> int:

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._jit import njit
 from .events import PHASES, Event, EventKind, Script
 from .units import SIUnits
 
@@ -87,6 +88,49 @@ def friction_work(q: np.ndarray, x: np.ndarray) -> np.ndarray:
     if x.size > 1:
         w[1:] = np.cumsum(q[:-1] * np.diff(x))
     return w
+
+
+@njit(refcount=False)
+def _account(x, v, F, FL, q, ke, W, wq, res):
+    """The energy account's arrays in one pass, the same arithmetic as :func:`cumulative_work` and
+    :func:`friction_work` (sequential sums, as numpy's cumsum): ``F`` / ``FL`` (rods, nodes) the forces and
+    their left limits; ``ke``, ``W`` (rods, nodes), ``wq``, ``res`` are filled (KE(0) = 1/2)."""
+    R = F.shape[0]
+    for k in range(x.size):
+        ke[k] = 0.5 * (v[k] * v[k])
+        if k == 0:
+            wq[0] = 0.0
+            for i in range(R):
+                W[i, 0] = 0.0
+        else:
+            dx = x[k] - x[k - 1]
+            wq[k] = wq[k - 1] + q[k - 1] * dx
+            for i in range(R):
+                W[i, k] = W[i, k - 1] + 0.5 * (F[i, k - 1] + FL[i, k]) * dx
+        tot = 0.0
+        for i in range(R):
+            tot = tot + W[i, k]
+        res[k] = 0.5 - ke[k] - wq[k] - tot
+
+
+@njit(refcount=False)
+def _max_abs_outside_contact(t, F, rod, lo, hi):
+    """max |F[rod[j], k]| over the nodes with lo[j] < t[k] < hi[j] (the intervals a rod is out of contact)."""
+    out = 0.0
+    for j in range(rod.size):
+        for k in range(t.size):
+            if t[k] > lo[j] and t[k] < hi[j]:
+                out = max(out, abs(F[rod[j], k]))
+    return out
+
+
+@njit(refcount=False)
+def _work_along_motion(q, x):
+    """sum of min(0, q_n (x_{n+1} - x_n)): friction work done along the motion (<= 0)."""
+    out = 0.0
+    for k in range(x.size - 1):
+        out += min(q[k] * (x[k + 1] - x[k]), 0.0)
+    return out
 
 
 @dataclass(frozen=True)
@@ -192,26 +236,31 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
                      energy_tolerance: float, plastic: Mapping[str, np.ndarray] | None = None) -> Invariants:
     """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
     ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
-    fmax = max([float(f.max()) for f in forces.values()] + [1e-300])
-    fmin = min([float(f.min()) for f in forces.values()] + [0.0])
-    sep = 0.0
-    for name, f in forces.items():
-        out = np.zeros(t.size, dtype=bool)         # nodes where the rod is out of contact
+    F = np.vstack(list(forces.values())) if forces else np.zeros((0, t.size))
+    fmax = max(float(F.max()) if F.size else 0.0, 1e-300)
+    fmin = min(float(F.min()) if F.size else 0.0, 0.0)
+    # the intervals where each rod is out of contact: before its first contact, between a separation and the
+    # next (re-)contact, after a last separation (ends excluded: the force jumps there)
+    rod, lo, hi = [], [], []
+    for i, name in enumerate(forces):
         t_sep = -np.inf                            # out of contact until the first contact
         for ev in events:
             if ev.rod != name:
                 continue
             if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT) and t_sep is not None:
-                out |= (t > t_sep) & (t < ev.t)
+                rod.append(i)
+                lo.append(t_sep)
+                hi.append(ev.t)
                 t_sep = None
             elif ev.kind is EventKind.SEPARATION and t_sep is None:
                 t_sep = ev.t
         if t_sep is not None:
-            out |= t > t_sep
-        if out.any():
-            sep = max(sep, float(np.abs(f[out]).max()))
-    dwq = friction[:-1] * (x[1:] - x[:-1])
-    along = float(-np.minimum(dwq, 0.0).sum()) / ke0
+            rod.append(i)
+            lo.append(t_sep)
+            hi.append(np.inf)
+    sep = _max_abs_outside_contact(np.asarray(t, dtype=float), F, np.array(rod, dtype=np.int64),
+                                   np.array(lo, dtype=float), np.array(hi, dtype=float)) if rod else 0.0
+    along = -_work_along_motion(np.asarray(friction, dtype=float), np.asarray(x, dtype=float)) / ke0
     wneg = max([0.0] + [float(-w.min()) for w in energy.rods.values()]) / ke0
     created = max(0.0, float(-energy.residual.min())) / ke0
     cap = 0.0
@@ -316,17 +365,22 @@ class SimulationResult:
     @cached_property
     def energy(self) -> EnergyAccount:
         """Energy account over time (computed on first access, then kept)."""
-        ke = 0.5 * self.v**2
-        ke0 = 0.5  # v(0) = 1 exactly (eq. 9)
+        # KE(0) = 1/2: v(0) = 1 exactly (eq. 9); the work integrals as cumulative_work and friction_work give them
         left = self.forces_left or {}
-        rods = {k: cumulative_work(f, self.x, left.get(k)) for k, f in self.forces.items()}
-        wq = friction_work(self.friction, self.x)
+        names = list(self.forces)
+        n = self.x.size
+        F = np.vstack([self.forces[k] for k in names]) if names else np.zeros((0, n))
+        FL = np.vstack([left.get(k, self.forces[k]) for k in names]) if names else F
+        ke, wq, residual = np.empty(n), np.empty(n), np.empty(n)
+        W = np.empty((len(names), n))
+        _account(np.asarray(self.x, dtype=float), np.asarray(self.v, dtype=float), F, FL,
+                 np.asarray(self.friction, dtype=float), ke, W, wq, residual)
         wp = {}
         if self.plastic is not None:
             wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}
-        residual = ke0 - ke - wq - sum(rods.values(), np.zeros_like(ke))
-        return EnergyAccount(kinetic=_frozen(ke), rods=MappingProxyType({k: _frozen(v) for k, v in rods.items()}),
-                             friction=_frozen(wq), residual=_frozen(residual), plastic=MappingProxyType(wp))
+        rods = MappingProxyType({k: _frozen(W[i]) for i, k in enumerate(names)})
+        return EnergyAccount(kinetic=_frozen(ke), rods=rods, friction=_frozen(wq), residual=_frozen(residual),
+                             plastic=MappingProxyType(wp))
 
     @cached_property
     def invariants(self) -> Invariants:
