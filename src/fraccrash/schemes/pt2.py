@@ -103,7 +103,7 @@ LADDER_CACHE_SIZE = 8
 """Error-controlled runs keep the SOE array of this many (dt, rods' kernels) per thread between runs: its
 step-ladder rows (the modes' exact update over each level's step, filled as levels are used) are the same
 for every run with the same dt, kernels and window, so a sweep or a fit over other parameters computes them
-once (issue 14). The run's own rows are reset by the kernel itself."""
+once (issue 14). The run's own rows (the first N_SOE) are zeroed before each run."""
 _LADDER = threading.local()
 
 
