@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from .errors import InputError
 from .events import classify
-from .model import Model, Simulation, check_tolerances
+from .model import Model, check_settings, check_tolerances
 from .result import SimulationResult, Stepping, phase_labels
 from .schemes import Scheme, check_slider_support, check_tolerance_support, get_scheme
 
@@ -46,8 +44,11 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
     sim = model.simulation
-    settings = Simulation(t_end=sim.t_end if t_end is None else t_end, dt=sim.dt if dt is None else dt)
-    model.check_engagement(settings.t_end)
+    if t_end is None and dt is None:
+        run_t_end, run_dt = sim.t_end, sim.dt   # checked when the model was made
+    else:
+        run_t_end, run_dt = check_settings(sim.t_end if t_end is None else t_end, sim.dt if dt is None else dt)
+    model.check_engagement(run_t_end)
     method = get_scheme(scheme if scheme is not None else sim.scheme)
     check_slider_support(method, [r.name for r in model.rods if r.has_slider])
     tols = check_tolerances(rtol, atol)
@@ -57,17 +58,17 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
         field = "simulation.rtol"
     check_tolerance_support(method, field)
     if tols is None:
-        raw = method.integrate(model, settings.dt, settings.t_end)
+        raw = method.integrate(model, run_dt, run_t_end)
     else:
-        raw = method.integrate(model, settings.dt, settings.t_end, rtol=tols[0], atol=tols[1])
-    steps = np.diff(raw.t)
+        raw = method.integrate(model, run_dt, run_t_end, rtol=tols[0], atol=tols[1])
+    steps = raw.t[1:] - raw.t[:-1]
     stepping = Stepping(accepted=int(steps.size), rejected=raw.rejected,
                         min_step=float(steps.min()) if steps.size else 0.0,
                         max_step=float(steps.max()) if steps.size else 0.0,
                         rtol=None if tols is None else tols[0], atol=None if tols is None else tols[1],
                         error_estimate=raw.error_estimate)
     names = tuple(r.name for r in model.rods)
-    return SimulationResult(scheme=method.name, dt=settings.dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
+    return SimulationResult(scheme=method.name, dt=run_dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
                             forces={n: raw.forces[i] for i, n in enumerate(names)}, friction=raw.friction,
                             phase=phase_labels(raw.phase), events=raw.events,
                             script=classify(raw.events, names), status=raw.status, units=model.units,

@@ -86,6 +86,6 @@ def decode_events(model: Model, ev_t: np.ndarray, ev_kind: np.ndarray, ev_rod: n
                   count: int) -> tuple[Event, ...]:
     """The kernel's event buffers as :class:`~fraccrash.events.Event` objects in time order."""
     names = [r.name for r in model.rods]
-    order = np.argsort(ev_t[:count], kind="stable")
-    return tuple(Event(float(ev_t[k]), EVENT_CODES[ev_kind[k]], names[ev_rod[k]] if ev_rod[k] >= 0 else None)
-                 for k in order)
+    order = np.argsort(ev_t[:count], kind="stable").tolist()
+    ts, kinds, rods = ev_t[:count].tolist(), ev_kind[:count].tolist(), ev_rod[:count].tolist()
+    return tuple(Event(ts[k], EVENT_CODES[kinds[k]], names[rods[k]] if rods[k] >= 0 else None) for k in order)
