@@ -8,11 +8,12 @@ rounding made it as large as the force. That faked separations and re-contacts b
 which restarted the layer (the model of the first test took 95 s and logged 1,963 re-contacts). Such a
 layer now starts where that error is 1e-6 of the force (``_pt2_kernel.NOISE_FLOOR``).
 
-Known and not fixed: once excited, the product trapezoid's parasitic root near -alpha ~ -1 is not damped for
-such a rod, so its force rings from node to node after the block's stop (by up to ~2e-3 on forces of 3e-3 ...
-4e-2 here) while x stays second order; a low swing near the separation can make pt2 log a separation and a
-re-contact at one and the same instant. No time passes between the two, x is unaffected (it matches the
-reference to < 2e-7), and the second test removes such pairs before comparing; forces are not compared.
+Its force once rang from node to node through the whole contact (by ~2e-3 on forces of 3e-3 ... 4e-2 near the
+block's stop) and faked separation / re-contact pairs at one and the same instant: the L-stable steps of the
+layer (m constant over the step) were counted as linear in the history afterwards, and the first
+product-trapezoidal step after them started from m at the last step's midpoint, not at its end; the
+trapezoid's parasitic root near -1 carried either difference undamped (``_pt2_kernel._commit_l_stable``).
+Now the events match the reference exactly and the force is compared too.
 """
 
 from __future__ import annotations
@@ -35,17 +36,9 @@ DT = 1e-4
 T_END = 0.25
 
 
-def _without_same_instant_pairs(events):
-    out = []
-    for e in events:
-        if e.kind.value == "impact-end":
-            continue   # fraccrash's record of the run's end, which the reference does not log
-        if (out and e.kind.value == "recontact" and out[-1].kind.value == "separation" and out[-1].rod == e.rod
-                and e.t == out[-1].t):
-            out.pop()
-            continue
-        out.append(e)
-    return out
+def _logged(events):
+    # every event but fraccrash's record of the run's end, which the reference does not log
+    return [e for e in events if e.kind.value != "impact-end"]
 
 
 def test_the_paper_model_with_a_near_kelvin_voigt_short_rod_separates_once():
@@ -83,13 +76,20 @@ def test_events_and_x_match_the_kelvin_voigt_reference(seed):
     ref = kv_reference(rods, mu, "after-approach", T_END)
     r = fc.simulate(model, dt=DT)
     names = {0: "long", 1: "short", None: None}
-    ours = _without_same_instant_pairs(r.events)
+    ours = _logged(r.events)
     assert [(e.kind.value, e.rod) for e in ours] == [(k, names[i]) for _, k, i in ref.events]
-    # measured over 40 draws: x within 8.3e-8, event times within 2.1e-5 (a separation of this rod is
-    # tangential, its force falling to 0 with a slope near 0, so its time is ill-conditioned)
-    assert max(abs(e.t - t) for e, (t, _, _) in zip(ours, ref.events)) < 5e-5
+    # measured over 40 draws: x within 8.3e-8, event times within 2.2e-6 (2.1e-5 while the force rang: a
+    # separation of this rod is tangential, its force falling to 0 with a slope near 0, so its time is
+    # ill-conditioned), the force within 3.3e-4 of its local size (1.1e-2 while it rang), away from events
+    assert max(abs(e.t - t) for e, (t, _, _) in zip(ours, ref.events)) < 1e-5
     tt = r.t[r.t <= min(r.t[-1], ref.segments[-1][1])]
-    assert np.max(np.abs(r.x[: tt.size] - ref.state(tt)[0])) < 2e-7
+    x, _, f = ref.state(tt)
+    assert np.max(np.abs(r.x[: tt.size] - x)) < 2e-7
+    event_t = np.array([e.t for e in r.events])
+    far = np.min(np.abs(tt[:, None] - event_t[None, :]), axis=1) > 2e-3
+    for j, name in enumerate(("long", "short")):
+        local = np.abs(f[j]) + 1e-3 * np.max(f[j])
+        assert np.max((np.abs(r.forces[name][: tt.size] - f[j]) / local)[far]) < 2e-3, name
     assert r.t.size < 1.2 * T_END / DT + 100 and r.invariants.ok, r.message
 
 

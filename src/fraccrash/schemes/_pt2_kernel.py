@@ -281,6 +281,32 @@ def pt_weights(ka, rga, a, b):
     return wl, wr
 
 
+@njit(inline="always", refcount=False)
+def _l_stable_step(i, n, tau, h, rp):
+    """Is the step of length tau from node n one where rod i's m is constant (its new value) over the step?
+    The first step of a (re-)contact layer no step resolves, and the layer's steps up to BE_MAX dt."""
+    return rp[i, RP_UNRESOLVED] != 0.0 and (rp[i, RP_UNRESOLVED] == n + 1.0 or tau <= BE_MAX * h)
+
+
+@njit(helper=True, refcount=False)
+def _commit_l_stable(i, n, tau, m1, t, rp, mem):
+    """Rod i's memory variable after an L-stable step (see _l_stable_step) from node n, m1 its new value.
+
+    The step took m constant at m1, so the history does too (m's right value at node n): counted as linear
+    from then on, the interval would inject tau (m1 - m_n) / 2 into I^alpha m at every such step. And m1 is,
+    to second order, m at the step's midpoint, not at its end: m's right value at node n + 1, where the next
+    step starts if it is a product-trapezoidal one, is extrapolated through the last two midpoints. Started
+    from the midpoint value instead, the trapezoid's parasitic root near -1 carried the difference (about
+    tau m' / 2, 1e-3 of a stiff rod's force) undamped through the whole contact, and it faked separations.
+    The first step of a layer has no midpoint before it: m1 is kept there."""
+    mL = mem[MEM_L]
+    mR = mem[MEM_R]
+    mR[i, n] = m1
+    if rp[i, RP_UNRESOLVED] != n + 1.0 and n >= 1:
+        tp = t[n] - t[n - 1]
+        mR[i, n + 1] = m1 + (m1 - mL[i, n]) * tau / (tp + tau)
+
+
 @njit(helper=True, refcount=False)
 def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
     """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i. ``ja``, ``jb``: the
@@ -321,9 +347,10 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
     wl, wr = pt_weights(ka, rga, tau, 0.0)
-    if rp[i, RP_UNRESOLVED] != 0.0 and (rp[i, RP_UNRESOLVED] == n + 1.0 or tau <= BE_MAX * h):
-        # first step after a (re-)contact of a rod whose layer no step resolves: m constant (= its new
-        # value) over the step, an L-stable start that does not excite the trapezoid's parasitic root
+    if _l_stable_step(i, n, tau, h, rp):
+        # a step of a (re-)contact layer of a rod whose layer no step resolves: m constant (= its new value)
+        # over the step, an L-stable start that does not excite the trapezoid's parasitic root (the commit
+        # keeps the interval constant in the history too, see run_pt2)
         return acc, wl + wr
     acc += wl * mR[i, n]
     return acc, wr
@@ -1229,6 +1256,8 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             if engaged:
                 mL[i, n1] = wk[WK_M, i]
                 mR[i, n1] = wk[WK_M, i]
+                if rp[i, RP_NOMEM] == 0.0 and _l_stable_step(i, n, tau, h, rp):
+                    _commit_l_stable(i, n, tau, wk[WK_M, i], t, rp, mem)
                 rp[i, RP_Y] = wk[WK_Y, i]
                 rp[i, RP_GAPN] = wk[WK_OGAP, i]
         # -- events at the new node: contacts (by gap or at engage_time), then the located ones ----------
@@ -1360,6 +1389,7 @@ SIGNATURES = {
     "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3 i8 i8",
     "_init_uniform": "f8 F2 I2 F3",
     "_init_level": "i8 f8 F2 I2 F3",
+    "_commit_l_stable": "i8 i8 f8 f8 F1 F2 F3",
     "_level_row": "i8 i8 f8 I2 F3",
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
     "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
@@ -1373,6 +1403,6 @@ CHILD_HELPERS = ["_illinois"]
 """Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
 _illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
 OWN_HELPERS = ["_zener1_step", "_level_row", "_history", "_init_uniform", "_init_level", "_engage", "_event_at_node",
-               "_apply_hits", "_stop", "_psi"]
+               "_apply_hits", "_stop", "_psi", "_commit_l_stable"]
 """Compiled first here: _trial's two callees, which the child then finds in the cache (it needs them only
 after starting up and typing part of _trial; if it gets there first it compiles them itself)."""
