@@ -105,3 +105,22 @@ def test_x_converges_at_order_two_through_the_loaded_layers(seed):
         rec.add(dt, float(np.max(np.abs(r.x[: tt.size] - ref.state(tt)[0]))))
     assert 1.85 <= rec.order <= 2.3, rec.table()
     assert rec.errors[-1] < 2e-8, rec.table()
+
+
+@pytest.mark.parametrize("seed", [0, 3, 8])   # a capture, and two separations after the friction switch
+def test_the_force_converges_at_order_two_through_the_contact_layers(seed):
+    # the near-Kelvin-Voigt rod's force at times 4e-4 apart, away from events (2e-3), against the reference.
+    # Measured over seeds 0-9: slopes 1.92-2.00; while its force rang (before _commit_l_stable) 1.03-1.50 on
+    # eight of them, the ringing's amplitude falling only like dt
+    model, rods, mu = _draw(seed)
+    ref = kv_reference(rods, mu, "after-approach", T_END)
+    rec = EOCRecorder("f")
+    for dt in (4e-4, 2e-4, 1e-4, 5e-5):
+        r = fc.simulate(model, dt=dt)
+        tq = np.arange(1, int(min(r.t[-1], ref.segments[-1][1]) / 4e-4)) * 4e-4
+        event_t = np.array([e.t for e in r.events])
+        tq = tq[np.min(np.abs(tq[:, None] - event_t[None, :]), axis=1) > 2e-3]
+        nodes = np.array([int(np.argmin(np.abs(r.t - t))) for t in tq])
+        assert np.max(np.abs(r.t[nodes] - tq)) < 1e-12   # nominal nodes: no interpolation
+        rec.add(dt, float(np.max(np.abs(r.forces["short"][nodes] - ref.state(r.t[nodes])[2][1]))))
+    assert 1.85 <= rec.order <= 2.3, rec.table()
