@@ -289,7 +289,7 @@ def _l_stable_step(i, n, tau, h, rp):
 
 
 @njit(helper=True, refcount=False)
-def _commit_l_stable(i, n, tau, m1, t, rp, mem):
+def _commit_l_stable(i, n, tau, h, m1, t, rp, mem):
     """Rod i's memory variable after an L-stable step (see _l_stable_step) from node n, m1 its new value.
 
     The step took m constant at m1, so the history does too (m's right value at node n): counted as linear
@@ -298,11 +298,12 @@ def _commit_l_stable(i, n, tau, m1, t, rp, mem):
     step starts if it is a product-trapezoidal one, is extrapolated through the last two midpoints. Started
     from the midpoint value instead, the trapezoid's parasitic root near -1 carried the difference (about
     tau m' / 2, 1e-3 of a stiff rod's force) undamped through the whole contact, and it faked separations.
-    The first step of a layer has no midpoint before it: m1 is kept there."""
+    The first step of a layer, or one after a product-trapezoidal step, has no midpoint value before it: m1
+    is kept there."""
     mL = mem[MEM_L]
     mR = mem[MEM_R]
     mR[i, n] = m1
-    if rp[i, RP_UNRESOLVED] != n + 1.0 and n >= 1:
+    if rp[i, RP_UNRESOLVED] != n + 1.0 and n >= 1 and _l_stable_step(i, n - 1, t[n] - t[n - 1], h, rp):
         tp = t[n] - t[n - 1]
         mR[i, n + 1] = m1 + (m1 - mL[i, n]) * tau / (tp + tau)
 
@@ -775,23 +776,32 @@ def _ag_node(tc, T, k, M, r):
     return tc + T * (k / M) ** r
 
 
+@njit(inline="always", refcount=False)
+def _uniform_pt_weights(i, h, rp):
+    """Rod i's product-trapezoidal weights of a uniform step h (RP_W2L..RP_W1R, RP_HU = h); False for a rod
+    without memory (nothing else to set)."""
+    rp[i, RP_HU] = h
+    if rp[i, RP_NOMEM] != 0.0:
+        return False
+    ka = rp[i, RP_KA]
+    rga = rp[i, RP_RGA]
+    wl, wr = pt_weights(ka, rga, 2.0 * h, h)
+    rp[i, RP_W2L] = wl
+    rp[i, RP_W2R] = wr
+    wl, wr = pt_weights(ka, rga, h, 0.0)
+    rp[i, RP_W1L] = wl
+    rp[i, RP_W1R] = wr
+    return True
+
+
 @njit(helper=True, refcount=False)
 def _init_uniform(h, rp, ri, soe):
     """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
     of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
     Fixed steps: the nominal step, once; error-controlled steps: again whenever the step changes."""
     for i in range(rp.shape[0]):
-        rp[i, RP_HU] = h
-        if rp[i, RP_NOMEM] != 0.0:
+        if not _uniform_pt_weights(i, h, rp):
             continue
-        ka = rp[i, RP_KA]
-        rga = rp[i, RP_RGA]
-        wl, wr = pt_weights(ka, rga, 2.0 * h, h)
-        rp[i, RP_W2L] = wl
-        rp[i, RP_W2R] = wr
-        wl, wr = pt_weights(ka, rga, h, 0.0)
-        rp[i, RP_W1L] = wl
-        rp[i, RP_W1R] = wr
         for l in range(ri[i, RI_K]):
             z = soe[SOE_LAM, i, l] * h
             p0, p1 = phi_coeffs(z)
@@ -806,17 +816,8 @@ def _init_level(j, h, rp, ri, soe):
     """_init_uniform for the ladder's level j (error-controlled steps), its SOE update from the level's rows."""
     L = _level_len(j, h)
     for i in range(rp.shape[0]):
-        rp[i, RP_HU] = L
-        if rp[i, RP_NOMEM] != 0.0:
+        if not _uniform_pt_weights(i, L, rp):
             continue
-        ka = rp[i, RP_KA]
-        rga = rp[i, RP_RGA]
-        wl, wr = pt_weights(ka, rga, 2.0 * L, L)
-        rp[i, RP_W2L] = wl
-        rp[i, RP_W2R] = wr
-        wl, wr = pt_weights(ka, rga, L, 0.0)
-        rp[i, RP_W1L] = wl
-        rp[i, RP_W1R] = wr
         row = _level_row(i, j, h, ri, soe)
         for l in range(ri[i, RI_K]):
             e = soe[row + LV_E, i, l]
@@ -1257,7 +1258,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 mL[i, n1] = wk[WK_M, i]
                 mR[i, n1] = wk[WK_M, i]
                 if rp[i, RP_NOMEM] == 0.0 and _l_stable_step(i, n, tau, h, rp):
-                    _commit_l_stable(i, n, tau, wk[WK_M, i], t, rp, mem)
+                    _commit_l_stable(i, n, tau, h, wk[WK_M, i], t, rp, mem)
                 rp[i, RP_Y] = wk[WK_Y, i]
                 rp[i, RP_GAPN] = wk[WK_OGAP, i]
         # -- events at the new node: contacts (by gap or at engage_time), then the located ones ----------
@@ -1389,7 +1390,7 @@ SIGNATURES = {
     "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3 i8 i8",
     "_init_uniform": "f8 F2 I2 F3",
     "_init_level": "i8 f8 F2 I2 F3",
-    "_commit_l_stable": "i8 i8 f8 f8 F1 F2 F3",
+    "_commit_l_stable": "i8 i8 f8 f8 f8 F1 F2 F3",
     "_level_row": "i8 i8 f8 I2 F3",
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
     "_event_at_node": "i8 i8 F1 F2 F2 I2 F3 F3 F3 I2 F1 I1 I1 i8",
