@@ -64,13 +64,17 @@ when every rod has left the wall after the approach), discretised at second orde
 * **Error-controlled stepping** (``rtol``, ``atol``): the step is accepted when the trapezoidal mechanics'
   local error in x, tau^3 a' / 12 with a' = (a_{n+1} - a_n) / tau, is at most (atol + rtol |x|) tau (per
   unit time, so that the global error is proportional to the tolerance); a rejected step is redone shorter,
-  dt is the first and largest step, and the events and graded nodes are kept as with fixed steps
-  (docs/numerics.md, "Error-controlled stepping", has the measured errors).
+  dt is the first and largest step, every step lies on the ladder dt 2^(-j/8) (each mode's update over a
+  ladder step is computed once, and kept for later runs: LADDER_CACHE_SIZE), the events are nodes as with
+  fixed steps and the graded steps after a stiff contact cap the step (docs/numerics.md, "Error-controlled
+  stepping", has the measured errors).
 
 Order 2 in dt for x(t) over the whole impact, events included, for every admissible rod
 (docs/numerics.md has the measured orders). For a rod whose layer no step resolves
-(theta t_r < GRADE_FLOOR dt), the graded steps shorter than BE_MAX dt take m constant over the step, so an
-unresolved contact does not excite the product-trapezoidal relaxation's parasitic root near -alpha; such a
+(theta t_r < GRADE_FLOOR dt), the graded steps shorter than BE_MAX dt take m constant over the step, the
+history keeps those intervals constant, and the first product-trapezoidal step after them starts from m
+extrapolated to its node (``_pt2_kernel._commit_l_stable``), so an unresolved contact does not excite the
+product-trapezoidal relaxation's parasitic root near -alpha (its force is second order too); such a
 layer that starts loaded (a friction switch or re-contact, y != 0) starts at the step where rounding in
 f = A y + B is 1e-6 of the force (NOISE_FLOOR), not at GRADE_FLOOR dt, where it faked separations.
 After a contact the solution has (t - t_c)^(1+alpha) terms; the
