@@ -36,6 +36,12 @@ DT = 1e-4
 T_END = 0.25
 
 
+def _away_from_events(t, result, margin=2e-3):
+    # the times t farther than margin from every event of result (event times are ill-conditioned, see below)
+    event_t = np.array([e.t for e in result.events])
+    return np.min(np.abs(np.asarray(t)[:, None] - event_t[None, :]), axis=1) > margin
+
+
 def _logged(events):
     # every event but fraccrash's record of the run's end, which the reference does not log
     return [e for e in events if e.kind.value != "impact-end"]
@@ -85,8 +91,7 @@ def test_events_and_x_match_the_kelvin_voigt_reference(seed):
     tt = r.t[r.t <= min(r.t[-1], ref.segments[-1][1])]
     x, _, f = ref.state(tt)
     assert np.max(np.abs(r.x[: tt.size] - x)) < 2e-7
-    event_t = np.array([e.t for e in r.events])
-    far = np.min(np.abs(tt[:, None] - event_t[None, :]), axis=1) > 2e-3
+    far = _away_from_events(tt, r)
     for j, name in enumerate(("long", "short")):
         local = np.abs(f[j]) + 1e-3 * np.max(f[j])
         assert np.max((np.abs(r.forces[name][: tt.size] - f[j]) / local)[far]) < 2e-3, name
@@ -118,8 +123,7 @@ def test_the_force_converges_at_order_two_through_the_contact_layers(seed):
     for dt in (4e-4, 2e-4, 1e-4, 5e-5):
         r = fc.simulate(model, dt=dt)
         tq = np.arange(1, int(min(r.t[-1], ref.segments[-1][1]) / 4e-4)) * 4e-4
-        event_t = np.array([e.t for e in r.events])
-        tq = tq[np.min(np.abs(tq[:, None] - event_t[None, :]), axis=1) > 2e-3]
+        tq = tq[_away_from_events(tq, r)]
         nodes = np.array([int(np.argmin(np.abs(r.t - t))) for t in tq])
         assert np.max(np.abs(r.t[nodes] - tq)) < 1e-12   # nominal nodes: no interpolation
         rec.add(dt, float(np.max(np.abs(r.forces["short"][nodes] - ref.state(r.t[nodes])[2][1]))))

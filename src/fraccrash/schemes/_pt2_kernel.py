@@ -1332,12 +1332,16 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     dtp = t[p + 1] - t[p]
                     g0 = mR[i, p]
                     g1 = mL[i, p + 1]
-                    if abs(dtp - rp[i, RP_HU]) <= 1e-10 * rp[i, RP_HU]:
+                    jd = -1
+                    uniform = abs(dtp - rp[i, RP_HU]) <= 1e-10 * rp[i, RP_HU]
+                    if levels and not uniform:
+                        jd = _level(dtp, h)   # a ladder step other than the current one
+                    if uniform:
                         for l in range(ri[i, RI_K]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
-                    elif levels and _level(dtp, h) >= 0:
-                        # a ladder step (not the current one): its update from the level's rows
-                        row = _level_row(i, _level(dtp, h), h, ri, soe)
+                    elif jd >= 0:
+                        # its update from the level's rows
+                        row = _level_row(i, jd, h, ri, soe)
                         for l in range(ri[i, RI_K]):
                             U[i, l] = (soe[row + LV_E, i, l] * U[i, l] + soe[row + LV_P0, i, l] * g0
                                        + soe[row + LV_P1, i, l] * g1)

@@ -199,7 +199,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R + int(8 * fine_steps)
-    if rtol > 0.0 or atol > 0.0:
+    if adaptive:
         # error-controlled steps are shorter than dt: room for model.expected_steps, so that the run is rarely
         # redone with a larger grid (at most 2e6 nodes ahead: beyond, the grid grows on overflow)
         extra += int(min(expected_steps(dt, t_end, rtol, atol) - t_end / dt, 2e6))
@@ -246,7 +246,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
                          friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
                          plastic=pl.copy() if any(has_sl) else None,
                          rejected=int(sp[K.SP_REJECTED]),
-                         error_estimate=float(sp[K.SP_ERR_X]) if rtol > 0.0 or atol > 0.0 else math.nan)
+                         error_estimate=float(sp[K.SP_ERR_X]) if adaptive else math.nan)
 
 
 @register_scheme
