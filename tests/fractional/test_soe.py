@@ -102,3 +102,23 @@ def test_pt2_near_alpha_one_approaches_the_classical_rod():
     a, b = run(1 - 1e-9), run(1.0)
     # x depends smoothly on alpha: a change of 1e-9 moves it by O(1e-9)
     assert np.max(np.abs(a.x - np.interp(a.t, b.t, b.x))) < 1e-8
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_gauss_rules_of_a_measure_match_its_moments_in_any_order(seed):
+    """The slow modes' Gauss rules (Lanczos, extended on demand): the m-point rule of a discrete measure
+    integrates x^k exactly for k <= 2m - 1, whichever sizes were asked for before (moments from the measure
+    itself, in 30 digits)."""
+    from fraccrash.fractional.soe import _Lanczos
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(30, 200))
+    x = np.sort(rng.uniform(0.0, 1.0, n))
+    w = rng.uniform(0.1, 1.0, n)
+    lanczos = _Lanczos(x, w, 16)
+    for m in rng.permutation([4, 6, 8, 10, 12, 16]):
+        nodes, weights = lanczos.gauss(int(m))
+        assert nodes.size == m
+        for k in range(2 * int(m)):
+            exact = mpmath.fsum(mpmath.mpf(float(wi)) * mpmath.mpf(float(xi)) ** k for xi, wi in zip(x, w))
+            assert abs(float(np.sum(weights * nodes**k)) - float(exact)) <= 1e-12 * float(exact)

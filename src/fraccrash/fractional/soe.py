@@ -69,33 +69,50 @@ def rl_kernel(alpha: float, t: np.ndarray) -> np.ndarray:
     return np.asarray(t, dtype=float) ** (alpha - 1.0) / math.gamma(alpha)
 
 
-def _gauss_of_discrete_measure(x: np.ndarray, w: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """m-point Gauss quadrature of the discrete measure sum_k w_k delta(x_k) (Lanczos, reorthogonalised)."""
-    m = min(m, x.size)
-    total = w.sum()
-    q = np.sqrt(w / total)
-    Q = np.zeros((m, x.size))
-    a = np.zeros(m)
-    b = np.zeros(max(m - 1, 0))
-    Q[0] = q
-    for j in range(m):
-        z = x * Q[j]
-        a[j] = Q[j] @ z
-        z -= Q[: j + 1].T @ (Q[: j + 1] @ z)
-        z -= Q[: j + 1].T @ (Q[: j + 1] @ z)
-        if j + 1 < m:
-            b[j] = np.linalg.norm(z)
-            if b[j] < 1e-300:
-                m = j + 1
-                a, b, Q = a[:m], b[: m - 1], Q[:m]
-                break
-            Q[j + 1] = z / b[j]
-    J = np.diag(a) + np.diag(b, 1) + np.diag(b, -1)
-    nodes, vecs = np.linalg.eigh(J)
-    return np.clip(nodes, 0.0, None), total * vecs[0] ** 2
+class _Lanczos:
+    """Gauss quadratures of the discrete measure sum_k w_k delta(x_k), by Lanczos (reorthogonalised), extended
+    on demand: the m-point rule needs the first m steps, which do not depend on how many follow, so trying
+    m = 4, 6, 8, ... costs the largest m's steps once instead of every m's from the start."""
+
+    def __init__(self, x: np.ndarray, w: np.ndarray, m_max: int) -> None:
+        self.x = x
+        self.total = w.sum()
+        self.m_max = min(m_max, x.size)
+        self.Q = np.zeros((self.m_max, x.size))
+        self.Q[0] = np.sqrt(w / self.total)
+        self.a = np.zeros(self.m_max)
+        self.b = np.zeros(max(self.m_max - 1, 0))
+        self.done = 0       # steps taken: a[:done], and b[:done] where a next row was built
+        self.stop = None    # the step count where the measure's support ran out (b ~ 0)
+
+    def gauss(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """The m-point rule (nodes, weights) (fewer points if the support has fewer)."""
+        m = min(m, self.x.size)
+        Q, a, b = self.Q, self.a, self.b
+        j = self.done
+        while j < m and self.stop is None:
+            z = self.x * Q[j]
+            a[j] = Q[j] @ z
+            z -= Q[: j + 1].T @ (Q[: j + 1] @ z)
+            z -= Q[: j + 1].T @ (Q[: j + 1] @ z)
+            if j + 1 < self.m_max:
+                b[j] = np.linalg.norm(z)
+                if b[j] < 1e-300:
+                    self.stop = j + 1
+                else:
+                    Q[j + 1] = z / b[j]
+            j += 1
+        self.done = j
+        if self.stop is not None and self.stop < m:
+            m = self.stop
+        J = np.diag(a[:m]) + np.diag(b[: m - 1], 1) + np.diag(b[: m - 1], -1)
+        nodes, vecs = np.linalg.eigh(J)
+        return np.clip(nodes, 0.0, None), self.total * vecs[0] ** 2
 
 
-def _build(alpha: float, delta: float, T: float, du: float, m: int, c: float, tol: float):
+def _measure(alpha: float, delta: float, T: float, du: float, c: float, tol: float):
+    """The trapezoidal rule's modes at step du: (lam_lo, w_lo), the discrete measure of u <= u_L that the Gauss
+    rule replaces, and (lam_hi, w_hi), the modes kept as they are."""
     beta = 1.0 - alpha  # exact in floating point for alpha in [1/2, 1]
     # sin(pi alpha) = sin(pi beta): take the argument nearer 0, which keeps full relative precision
     # (alpha -> 1 and alpha -> 0 both occur: Zener rods with alpha ~ 1, Kelvin-Voigt kernels of order 1 - alpha)
@@ -118,13 +135,20 @@ def _build(alpha: float, delta: float, T: float, du: float, m: int, c: float, to
     # the remaining infinite tail sum_{k>=nk}: lumped at lambda ~ its smallest node (negligible size)
     rest = pref * du * math.exp(beta * (uL - du * nk)) / -math.expm1(-beta * du)  # no cancellation as beta -> 0
     w_lo[-1] += rest
-    lam_g, w_g = _gauss_of_discrete_measure(lam_lo, w_lo, m)
-    return np.concatenate([lam_g, lam_hi]), np.concatenate([w_g, w_hi])
+    return lam_lo, w_lo, lam_hi, w_hi
 
 
+GAUSS_SIZES = (4, 6, 8, 10, 12, 16)
+"""The Gauss rule sizes tried for the slow modes, smallest first."""
+
+
+@lru_cache(maxsize=64)
 def _check_grid(delta: float, T: float) -> np.ndarray:
+    """The dense logarithmic grid of [delta, T] on which the tolerance is checked (read-only, shared)."""
     n = int(60 * max(1.0, math.log10(T / delta))) + 60
-    return np.geomspace(delta, T, n)
+    grid = np.geomspace(delta, T, n)
+    grid.flags.writeable = False
+    return grid
 
 
 @lru_cache(maxsize=256)
@@ -136,9 +160,13 @@ def _soe_cached(alpha: float, delta: float, T: float, tol: float) -> SOE:
     best = None
     du = math.pi**2 / (math.log(1.0 / tol) + 3.0)
     for _ in range(40):
-        for m in (4, 6, 8, 10, 12, 16):
-            lam, w = _build(alpha, delta, T, du, m, 2.0, tol)
-            approx = np.exp(-np.multiply.outer(tt, lam)) @ w
+        lam_lo, w_lo, lam_hi, w_hi = _measure(alpha, delta, T, du, 2.0, tol)
+        lanczos = _Lanczos(lam_lo, w_lo, GAUSS_SIZES[-1])
+        e_hi = np.exp(-np.multiply.outer(tt, lam_hi))   # the same for every Gauss size
+        for m in GAUSS_SIZES:
+            lam_g, w_g = lanczos.gauss(m)
+            lam, w = np.concatenate([lam_g, lam_hi]), np.concatenate([w_g, w_hi])
+            approx = np.concatenate([np.exp(-np.multiply.outer(tt, lam_g)), e_hi], axis=1) @ w
             err = float(np.max(np.abs(approx - exact) / exact))
             if err <= tol:
                 best = SOE(alpha, delta, T, tol, lam, w, err)
