@@ -161,3 +161,44 @@ def test_invariant_checks_can_fail():
     cap = SimulationResult(forces={"r": np.full(11, 2.0)}, friction=np.zeros(11),
                            events=ev + (fc.Event(1.0, fc.EventKind.CAPTURE),), **base)
     assert "capture_outside_friction_cone" in cap.message
+
+
+def test_friction_switch_steps_ask_only_for_a_coulomb_mix():
+    """A step in which the Coulomb force changes direction (``gl``'s reversal) carries the step's mean friction:
+    its q times the net displacement is not its work, so only |q| <= mu is asked there; the same step not
+    declared, or declared with |q| > mu, is a violation."""
+    from fraccrash.result import SimulationResult
+
+    t = np.linspace(0.0, 1.0, 11)
+    # the block moves forward, turns inside step 5 (after its middle: mean friction +0.4 mu) and moves back
+    v = np.r_[np.full(5, 0.1), np.full(6, -0.1)]
+    x = np.r_[0.0, np.cumsum(0.1 * v[:-1])]   # gl: x_{n+1} = x_n + h v_n
+    q = np.r_[np.full(5, 1.0), 0.4, np.full(5, -1.0)]
+    base = dict(scheme="gl", dt=0.1, t=t, x=x, v=v, a=np.zeros(11), phase=np.array(["free"] * 11),
+                script=fc.Script.UNFINISHED, status="reached t_end", mu=1.0, forces={"r": np.zeros(11)},
+                events=(fc.Event(0.0, fc.EventKind.CONTACT, "r"),))
+    assert x[6] - x[5] < 0 and q[5] * (x[6] - x[5]) < 0   # the nodal product has the wrong sign at the turn
+    along = {c.name: c for c in SimulationResult(friction=q, friction_switch=(5,), **base).invariants.checks}
+    assert along["friction_along_motion"].ok and along["friction_along_motion"].value == 0.0
+    assert "friction_along_motion" in SimulationResult(friction=q, **base).message
+    too_big = q.copy()
+    too_big[5] = 1.5
+    assert "friction_along_motion" in SimulationResult(friction=too_big, friction_switch=(5,), **base).message
+
+
+@pytest.mark.parametrize("seed", range(40, 100))
+def test_gl_reversal_steps_are_not_reported_as_friction_along_the_motion(seed):
+    """Random models (the randomized suite's generator, seeds it does not draw): ``gl`` splits the friction
+    impulse where v reaches 0 inside a reversal step; the invariants hold on every run (two of these seeds
+    reported friction_along_motion before the split steps were declared), and each declared step is a turn."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent / "schemes"))
+    from test_randomized import random_model
+
+    model = random_model(seed)
+    r = fc.simulate(model, scheme="gl")
+    assert r.invariants.ok, r.invariants.violations
+    for k in r.friction_switch:
+        assert r.v[k - 1] * r.v[k] < 0.0 and abs(r.friction[k]) <= model.friction.mu

@@ -125,12 +125,29 @@ def _max_abs_outside_contact(t, F, rod, lo, hi):
 
 
 @njit(refcount=False)
-def _work_along_motion(q, x):
-    """sum of min(0, q_n (x_{n+1} - x_n)): friction work done along the motion (<= 0)."""
+def _work_along_motion(q, x, mixed):
+    """sum of min(0, q_n (x_{n+1} - x_n)) over the steps not ``mixed``: friction work done along the motion (<= 0).
+
+    ``mixed[n]``: the Coulomb force changed direction inside step n (where v = 0: +mu s before, -mu s after) and
+    q_n is such a mix, |q_n| <= mu (see _mixed_steps). Such a step has no work along the motion, and q_n times
+    its net displacement is not its work (a reversal step in ``gl`` has q_n (x_{n+1} - x_n) < 0 when the block
+    turned before the step's middle).
+    """
     out = 0.0
     for k in range(x.size - 1):
-        out += min(q[k] * (x[k + 1] - x[k]), 0.0)
+        if not mixed[k]:
+            out += min(q[k] * (x[k + 1] - x[k]), 0.0)
     return out
+
+
+def _mixed_steps(q: np.ndarray, switch: tuple[int, ...], mu: float | None) -> np.ndarray:
+    """The steps of ``switch`` whose friction is a mix of the two Coulomb values, |q_n| <= mu (a listed step
+    with |q_n| > mu, or any step when mu is unknown, is checked like the others)."""
+    mixed = np.zeros(q.size, dtype=np.bool_)
+    if switch and mu is not None:
+        k = np.asarray(switch, dtype=np.int64)
+        mixed[k] = np.abs(q[k]) <= mu * (1.0 + 1e-12)
+    return mixed
 
 
 @dataclass(frozen=True)
@@ -203,7 +220,8 @@ class Invariants:
     * ``force_while_separated``: ``max |f_i| / max f_i`` at nodes where rod i is not in contact (before its
       contact, between a separation and the next re-contact);
     * ``friction_along_motion``: -sum of min(0, q_n (x_{n+1} - x_n)) / KE(0) (friction never pushes the
-      block along its motion; it is constant on each step, see :func:`friction_work`);
+      block along its motion; it is constant on each step, see :func:`friction_work`, except on the steps
+      in ``friction_switch``, where it changed direction at v = 0 and only |q_n| <= mu is asked);
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);
@@ -233,8 +251,10 @@ class Invariants:
 
 def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarray], friction: np.ndarray,
                      events: tuple[Event, ...], energy: EnergyAccount, mu: float | None,
-                     energy_tolerance: float, plastic: Mapping[str, np.ndarray] | None = None) -> Invariants:
-    """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown)."""
+                     energy_tolerance: float, plastic: Mapping[str, np.ndarray] | None = None,
+                     friction_switch: tuple[int, ...] = ()) -> Invariants:
+    """Evaluate :class:`Invariants` on a run's arrays (``mu``: the friction bound, None when unknown;
+    ``friction_switch``: the steps where the Coulomb force changed direction, see _work_along_motion)."""
     ke0 = energy.initial_kinetic if energy.initial_kinetic > 0 else 1.0
     F = np.vstack(list(forces.values())) if forces else np.zeros((0, t.size))
     fmax = max(float(F.max()) if F.size else 0.0, 1e-300)
@@ -260,7 +280,8 @@ def check_invariants(t: np.ndarray, x: np.ndarray, forces: Mapping[str, np.ndarr
             hi.append(np.inf)
     sep = _max_abs_outside_contact(np.asarray(t, dtype=float), F, np.array(rod, dtype=np.int64),
                                    np.array(lo, dtype=float), np.array(hi, dtype=float)) if rod else 0.0
-    along = -_work_along_motion(np.asarray(friction, dtype=float), np.asarray(x, dtype=float)) / ke0
+    q = np.asarray(friction, dtype=float)
+    along = -_work_along_motion(q, np.asarray(x, dtype=float), _mixed_steps(q, friction_switch, mu)) / ke0
     wneg = max([0.0] + [float(-w.min()) for w in energy.rods.values()]) / ke0
     created = max(0.0, float(-energy.residual.min())) / ke0
     cap = 0.0
@@ -350,6 +371,9 @@ class SimulationResult:
     """Plastic set p of each rod by rod name (y = y_ve + p, p never decreases); None: no slider."""
     stepping: Stepping | None = None
     """What the stepping did (:class:`Stepping`)."""
+    friction_switch: tuple[int, ...] = ()
+    """Steps in which the Coulomb force changed direction (the block reversed inside the step, ``gl``): there
+    ``friction`` is the step's mean friction (``RawTrajectory.friction_switch``)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -387,7 +411,7 @@ class SimulationResult:
         """The physics invariants of this run (checked on first access, then kept); a violation is also
         stated in :attr:`message` and in :meth:`summary`."""
         return check_invariants(self.t, self.x, self.forces, self.friction, self.events, self.energy, self.mu,
-                                self.energy_tolerance, self.plastic)
+                                self.energy_tolerance, self.plastic, self.friction_switch)
 
     @property
     def message(self) -> str:

@@ -76,4 +76,5 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
                             {n: raw.forces_left[i] for i, n in enumerate(names)},
                             mu=model.friction.mu, energy_tolerance=method.energy_tolerance,
                             plastic=None if raw.plastic is None else
-                            {n: raw.plastic[i] for i, n in enumerate(names)}, stepping=stepping)
+                            {n: raw.plastic[i] for i, n in enumerate(names)}, stepping=stepping,
+                            friction_switch=tuple(raw.friction_switch))

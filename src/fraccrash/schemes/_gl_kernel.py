@@ -89,13 +89,14 @@ def _coulomb(vstar, h, mu, on):
 
 @njit
 def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_mode, paper,
-           x, v, a, f, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl):
+           x, v, a, f, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl, split):
     """Integrate from t = 0 to t = nsteps*h or the end of the impact.
 
-    Arrays x, v, a, q, phase have nsteps + 2 entries, f and pl are (rods, nsteps + 2); they are filled up to
-    the returned last index. ``gap``/``engage_time`` hold NaN where unused. ``fy``, ``hard``: each rod's
-    slider (f_y = inf: none; ``paper`` ignores them); ``pl`` receives the plastic sets. Returns (last index,
-    number of events, status code).
+    Arrays x, v, a, q, phase, split have nsteps + 2 entries, f and pl are (rods, nsteps + 2); they are filled
+    up to the returned last index (split[n] = 1: the Coulomb force changed direction inside step n, whose q[n]
+    is then the step's mean friction, see the reversal below). ``gap``/``engage_time`` hold NaN where unused.
+    ``fy``, ``hard``: each rod's slider (f_y = inf: none; ``paper`` ignores them); ``pl`` receives the plastic
+    sets. Returns (last index, number of events, status code).
     """
     R = alpha.size
     W = np.empty((R, nsteps + 2))
@@ -287,6 +288,7 @@ def run_gl(h, nsteps, alpha, tau_x, tau_f, eps, gap, engage_time, mu, friction_m
             theta = vm / (vm - (vstar - h * mu * s0))
             qn = mu * s0 * (2.0 * theta - 1.0)
             vnew = vstar - h * qn
+            split[n] = 1
         if stick and vm != 0.0:
             # the block comes to rest inside the step; whether it stays is decided by the static
             # condition |F| <= mu at the next step (a one-step hold at reversal is not a capture)

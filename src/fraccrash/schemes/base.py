@@ -21,8 +21,10 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
 6. Set ``energy_tolerance``: the largest energy created (minus the energy residual, relative to the
    initial kinetic energy) that the scheme's own error can produce on an admissible run; a larger one is
    reported as an invariant violation (:class:`~fraccrash.result.Invariants`). ``friction[n]`` is the
-   friction acting on [t_n, t_{n+1}]; a scheme whose forces jump at nodes returns their left limits in
-   ``forces_left``.
+   friction acting on [t_n, t_{n+1}]; a step in which the Coulomb force changes direction (the block
+   reverses inside it) is listed in ``friction_switch``, its ``friction[n]`` being the step's mean friction
+   (the check that friction never acts along the motion then only asks |friction[n]| <= mu there); a
+   scheme whose forces jump at nodes returns their left limits in ``forces_left``.
 7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere. Options
    are constructor arguments; a configured instance (or the class) is accepted wherever a name is
    (``simulate(model, scheme=PT2Scheme(memory="direct"))``).
@@ -82,6 +84,10 @@ class RawTrajectory:
     """Steps rejected by the error control (0 with fixed steps)."""
     error_estimate: float = float("nan")
     """Error-controlled runs: the sum of the accepted steps' local error estimates in x; NaN otherwise."""
+    friction_switch: tuple[int, ...] = ()
+    """Steps n in which the Coulomb force changed direction (a reversal inside the step, ``gl``): friction[n] is
+    then the step's mean friction, +mu s until v = 0 and -mu s after, not a force acting on the whole step.
+    Empty where friction is constant on every step (``pt2`` puts every reversal on a node)."""
 
 
 class Scheme(ABC):

@@ -48,17 +48,19 @@ def run_gl_family(model: Model, dt: float, t_end: float, paper: bool) -> RawTraj
     f = np.zeros((R, n))
     pl = np.zeros((R, n))
     phase = np.zeros(n, dtype=np.int8)
+    split = np.zeros(n, dtype=np.int8)
     ev_t = np.zeros(MAX_EVENTS)
     ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
     ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
     last, nev, status = K.run_gl(float(dt), nsteps, alpha, tau_x, tau_f, eps, gap, eng,
                                  float(model.friction.mu), FRICTION_CODES[model.friction.active], bool(paper),
-                                 x, v, a, f, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl)
+                                 x, v, a, f, q, phase, ev_t, ev_kind, ev_rod, fy, hard, pl, split)
     m = last + 1
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=np.arange(m) * dt, x=x[:m].copy(), v=v[:m].copy(), a=a[:m].copy(),
                          forces=f[:, :m].copy(), friction=q[:m].copy(), phase=phase[:m].copy(),
-                         events=events, status=STATUS[status], plastic=pl[:, :m].copy() if sliders else None)
+                         events=events, status=STATUS[status], plastic=pl[:, :m].copy() if sliders else None,
+                         friction_switch=tuple(np.flatnonzero(split[:m]).tolist()))
 
 
 @register_scheme
