@@ -10,6 +10,7 @@ and in :meth:`Model.with_values`.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -313,7 +314,12 @@ class Model:
                 d["gap"] = None
         new_rods = tuple(dataclasses.replace(r, **changed[r.name]) if r.name in changed else r for r in self.rods)
         new_friction = self.friction if friction is None else dataclasses.replace(self.friction, mu=friction)
-        return dataclasses.replace(self, rods=new_rods, friction=new_friction)
+        # the changed rods and friction are validated above (their __post_init__); the model's own rules (rod
+        # names: unique, no colliding columns) hold already, as no name changed: a copy, not a new check
+        new = copy.copy(self)
+        object.__setattr__(new, "rods", new_rods)
+        object.__setattr__(new, "friction", new_friction)
+        return new
 
     @property
     def steps(self) -> int:

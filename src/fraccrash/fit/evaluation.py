@@ -90,7 +90,9 @@ def _extend(model: Model, t: np.ndarray, tg: np.ndarray, xg: np.ndarray, ag: np.
     own ``v`` is the forward difference, eq. 23_1, half a step off); x and a are interpolated linearly.
     Only the requested quantity is computed (this is the fit's inner loop).
     """
-    keep = np.r_[True, np.diff(tg) > 0]  # a repeated node (an event at a node) would divide by zero
+    keep = np.empty(tg.size, dtype=bool)   # a repeated node (an event at a node) would divide by zero
+    keep[0] = True
+    np.greater(tg[1:], tg[:-1], out=keep[1:])
     tg, xg, ag = tg[keep], xg[keep], ag[keep]
     tl = float(tg[-1])
     after = t > tl

@@ -86,6 +86,9 @@ def decode_events(model: Model, ev_t: np.ndarray, ev_kind: np.ndarray, ev_rod: n
                   count: int) -> tuple[Event, ...]:
     """The kernel's event buffers as :class:`~fraccrash.events.Event` objects in time order."""
     names = [r.name for r in model.rods]
-    order = np.argsort(ev_t[:count], kind="stable").tolist()
     ts, kinds, rods = ev_t[:count].tolist(), ev_kind[:count].tolist(), ev_rod[:count].tolist()
+    if all(a <= b for a, b in zip(ts, ts[1:])):
+        order = range(count)   # recorded in time order, as usual (a stable sort would keep this order)
+    else:
+        order = np.argsort(ev_t[:count], kind="stable").tolist()
     return tuple(Event(ts[k], EVENT_CODES[kinds[k]], names[rods[k]] if rods[k] >= 0 else None) for k in order)

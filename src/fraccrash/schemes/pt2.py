@@ -131,6 +131,22 @@ def _ladder_soe(key: tuple, shape: tuple[int, int, int]) -> np.ndarray:
 _PARAM_COLUMNS = [K.RP_KIND, K.RP_KA, K.RP_RGA, K.RP_NOMEM, K.RP_TAU_X, K.RP_TAU_F, K.RP_EPS, K.RP_FY, K.RP_HARD,
                   K.RP_GAP, K.RP_ENGAGE, K.RP_TREL, K.RP_ALPHA]
 """The rp columns the wrapper fills, in the order of its per-rod parameter rows."""
+_RI_COLUMNS = [K.RI_K, K.RI_HAS_SL, K.RI_KV_FRAC]
+"""The ri columns the wrapper fills: SOE modes, slider, fractional Kelvin-Voigt."""
+_CF_COLUMNS = [K.CF_H, K.CF_T_END, K.CF_MU, K.CF_FRICTION, K.CF_USE_SOE, K.CF_N_DIRECT, K.CF_THETA, K.CF_RATIO,
+               K.CF_KV_T, K.CF_RTOL, K.CF_ATOL, K.CF_WIN]
+"""The settings the wrapper fills, in its order (every one of the kernel's N_CF)."""
+
+
+def _event_buffers() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's event buffers (times, kinds, rods; MAX_EVENTS long), kept per thread: the kernel writes
+    events 0 .. count - 1 and reads none, and the wrapper decodes those before the next run, so they need
+    neither allocating nor zeroing for every run (a fit makes thousands)."""
+    bufs = getattr(_LADDER, "events", None)
+    if bufs is None:
+        bufs = _LADDER.events = (np.zeros(MAX_EVENTS), np.zeros(MAX_EVENTS, dtype=np.int64),
+                                 np.zeros(MAX_EVENTS, dtype=np.int64))
+    return bufs
 
 
 def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe", soe_tol: float = 1e-12,
@@ -164,7 +180,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     adaptive = rtol > 0.0 or atol > 0.0
     win = ADAPTIVE_WINDOW * dt if adaptive else dt
     # one pass over the rods, in Python scalars (a call's set-up is part of every fit and atlas evaluation)
-    params, soes, has_sl, kv_frac = [], [], [], []
+    params, soes, has_sl, rod_ints = [], [], [], []
     fine_steps = 0.0
     for r in rods:
         alpha, tau_f = r.alpha, r.tau_f
@@ -181,22 +197,19 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         params.append([kind, ka, 0.0 if nomem else 1.0 / math.gamma(ka), float(nomem), r.tau_x, tau_f, r.eps, fy,
                        0.0 if r.hardening is None else r.hardening, math.nan if r.gap is None else r.gap,
                        math.nan if r.engage_time is None else r.engage_time, trel, alpha])
-        soes.append(None if nomem else soe_kernel(float(ka), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol))
+        sk = None if nomem else soe_kernel(float(ka), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
+        soes.append(sk)
+        rod_ints.append((0 if sk is None else sk.size, int(fy < math.inf), int(kind == K.KIND_KV and not nomem)))
         has_sl.append(fy < math.inf)
-        kv_frac.append(kind == K.KIND_KV and not nomem)
         if fy < math.inf and trel > dt and grade_theta * trel < dt:
             # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
             fine_steps += math.log(1.0 / grade_theta) * trel / ((grade_ratio - 1.0) * dt)
-    Ks = [0 if sk is None else sk.size for sk in soes]
-    ladder_key = (dt, win, t_end, soe_tol, tuple(None if sk is None else p[1] for sk, p in zip(soes, params)))
-    Kmax = max([1] + Ks)
+    Kmax = max([1] + [k[0] for k in rod_ints])
     # the kernel's named arrays (layouts at the top of _pt2_kernel): settings, rod parameters, SOE modes
-    settings = {K.CF_H: dt, K.CF_T_END: t_end, K.CF_MU: float(model.friction.mu),
-                K.CF_FRICTION: FRICTION_CODES[model.friction.active], K.CF_USE_SOE: float(memory == "soe"),
-                K.CF_N_DIRECT: int(n_direct), K.CF_THETA: float(grade_theta), K.CF_RATIO: float(grade_ratio),
-                K.CF_KV_T: K.KV_GRADE_T if grade else 0.0, K.CF_RTOL: float(rtol), K.CF_ATOL: float(atol),
-                K.CF_WIN: win}
-    cfg = np.array([settings[k] for k in range(K.N_CF)], dtype=np.float64)
+    cfg = np.zeros(K.N_CF)
+    cfg[_CF_COLUMNS] = (dt, t_end, float(model.friction.mu), FRICTION_CODES[model.friction.active],
+                        float(memory == "soe"), int(n_direct), float(grade_theta), float(grade_ratio),
+                        K.KV_GRADE_T if grade else 0.0, float(rtol), float(atol), win)
     nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
     extra = 256 + 64 * R + int(8 * fine_steps)
     if adaptive:
@@ -210,11 +223,10 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         rp = np.zeros((R, K.N_RP))
         rp[:, _PARAM_COLUMNS] = params
         ri = np.zeros((R, K.N_RI), dtype=np.int64)
-        ri[:, K.RI_K] = Ks
-        ri[:, K.RI_HAS_SL] = has_sl
-        ri[:, K.RI_KV_FRAC] = kv_frac
+        ri[:, _RI_COLUMNS] = rod_ints
         if adaptive and memory == "soe":
             # error-controlled runs: the SOE array with the step ladder's rows (see _ladder_soe)
+            ladder_key = (dt, win, t_end, soe_tol, tuple(None if sk is None else p[1] for sk, p in zip(soes, params)))
             soe = _ladder_soe(ladder_key, (K.N_SOE + K.N_LV * K.N_LEVELS, R, Kmax))
             soe[: K.N_SOE] = 0.0
         else:
@@ -228,9 +240,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         nodes = np.zeros((K.N_ND, cap))
         rout = np.zeros((K.N_RO, R, cap))
         phase = np.zeros(cap, dtype=np.int8)
-        ev_t = np.zeros(MAX_EVENTS)
-        ev_kind = np.zeros(MAX_EVENTS, dtype=np.int64)
-        ev_rod = np.zeros(MAX_EVENTS, dtype=np.int64)
+        ev_t, ev_kind, ev_rod = _event_buffers()
         sp = np.zeros(K.N_SP)
         last, nev, status = K.run_pt2(cfg, rp, ri, soe, np.zeros((2, R, cap)), wk, np.zeros(2 * R, dtype=np.int64),
                                       np.zeros((K.N_CA, 3 * R + 1), dtype=np.int64), np.zeros(3 * R + 1),
@@ -239,12 +249,12 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
             break
         extra *= 4
     m = last + 1
-    t, x, v, a, q = nodes[:, :m]
-    f, fl, pl = rout[:, :, :m]
+    # two copies of the run's part of the grid (each array a contiguous row of one), not one copy per array
+    t, x, v, a, q = nodes[:, :m].copy()
+    f, fl, pl = rout[:, :, :m].copy()
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
-    return RawTrajectory(t=t.copy(), x=x.copy(), v=v.copy(), a=a.copy(), forces=f.copy(), forces_left=fl.copy(),
-                         friction=q.copy(), phase=phase[:m].copy(), events=events, status=STATUS[status],
-                         plastic=pl.copy() if any(has_sl) else None,
+    return RawTrajectory(t=t, x=x, v=v, a=a, forces=f, forces_left=fl, friction=q, phase=phase[:m].copy(),
+                         events=events, status=STATUS[status], plastic=pl if any(has_sl) else None,
                          rejected=int(sp[K.SP_REJECTED]),
                          error_estimate=float(sp[K.SP_ERR_X]) if adaptive else math.nan)
 
