@@ -166,8 +166,8 @@ def _soe_cached(alpha: float, delta: float, T: float, tol: float) -> SOE:
         for m in GAUSS_SIZES:
             lam_g, w_g = lanczos.gauss(m)
             lam, w = np.concatenate([lam_g, lam_hi]), np.concatenate([w_g, w_hi])
-            approx = np.concatenate([np.exp(-np.multiply.outer(tt, lam_g)), e_hi], axis=1) @ w
-            err = float(np.max(np.abs(approx - exact) / exact))
+            E = np.concatenate([np.exp(-np.multiply.outer(tt, lam_g)), e_hi], axis=1)
+            err = float(np.max(np.abs(E @ w - exact) / exact))
             if err <= tol:
                 best = SOE(alpha, delta, T, tol, lam, w, err)
                 break
@@ -179,7 +179,8 @@ def _soe_cached(alpha: float, delta: float, T: float, tol: float) -> SOE:
     # drop modes that are dead on [delta, T] and too small ever to matter
     keep = best.w * np.exp(-best.lam * delta) > 1e-3 * tol * float(rl_kernel(alpha, T))
     lam, w = best.lam[keep], best.w[keep]
-    err = float(np.max(np.abs(np.exp(-np.multiply.outer(tt, lam)) @ w - exact) / exact))
+    # the kept modes' columns of the check matrix, not recomputed (nothing dropped: the error just measured)
+    err = best.error if keep.all() else float(np.max(np.abs(E[:, keep] @ w - exact) / exact))
     if err > tol:
         lam, w, err = best.lam, best.w, best.error
     order = np.argsort(lam)
