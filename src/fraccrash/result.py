@@ -221,7 +221,7 @@ class Invariants:
       contact, between a separation and the next re-contact);
     * ``friction_along_motion``: -sum of min(0, q_n (x_{n+1} - x_n)) / KE(0) (friction never pushes the
       block along its motion; it is constant on each step, see :func:`friction_work`, except on the steps
-      in ``friction_switch``, where it changed direction at v = 0 and only |q_n| <= mu is asked);
+      in ``friction_switch``, where it changed direction at v = 0 and only ``abs(q_n) <= mu`` is asked);
     * ``rod_work_negative``: -min W_i / KE(0) (a passive rod, starting undeformed, absorbs work >= 0);
     * ``energy_created``: -min residual / KE(0) (no energy beyond KE(0) leaves the account; the
       threshold is the scheme's ``energy_tolerance``);

@@ -23,7 +23,7 @@ Contract for anyone adding a scheme (the model is the problem, the scheme the me
    reported as an invariant violation (:class:`~fraccrash.result.Invariants`). ``friction[n]`` is the
    friction acting on [t_n, t_{n+1}]; a step in which the Coulomb force changes direction (the block
    reverses inside it) is listed in ``friction_switch``, its ``friction[n]`` being the step's mean friction
-   (the check that friction never acts along the motion then only asks |friction[n]| <= mu there); a
+   (the check that friction never acts along the motion then only asks ``abs(friction[n]) <= mu`` there); a
    scheme whose forces jump at nodes returns their left limits in ``forces_left``.
 7. Register the class with :func:`register_scheme`; it becomes selectable by name everywhere. Options
    are constructor arguments; a configured instance (or the class) is accepted wherever a name is
