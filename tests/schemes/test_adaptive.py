@@ -341,3 +341,26 @@ def test_ladder_rows_kept_between_runs_change_no_bit():
     for name in ("t", "x", "v", "a"):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name
     assert np.array_equal(first.forces["short"], again.forces["short"])
+
+
+def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
+    """A model from a harsher randomized sweep (five rods: fractional Kelvin-Voigt rods with alpha 0.04-0.05, one
+    with a slider): at rtol = 1e-7 an event was located 1.5e-19 after a node, the next steps were proposed from
+    that length (five times it, five times again, ...) and fell below the time's rounding: a step of length 0,
+    and the kernel raised ZeroDivisionError. The proposal now grows from at least GRADE_FLOOR dt."""
+    from fraccrash.model import Friction, Model, Rod, Simulation
+
+    rods = (Rod("r0", 0.043968457542483214, 309.53088323891313, 0.0, 0.016371988265431354, gap=0.0),
+            Rod("r1", 0.05015539501942701, 329.8630085483201, 0.0, 14.98629804743989, gap=0.1143854502159713,
+                yield_force=53.77312413667837, hardening=0.7561032324298843),
+            Rod("r2", 0.9999999987168884, 0.9921403788189035, 0.0, 321.39180523293464, gap=0.1621087979617146),
+            Rod("r3", 0.9994122888020844, 707.5460926691003, 0.2608855797641753, 0.07037137300417134,
+                engage_time=0.44518488623382824),
+            Rod("r4", 0.22685330538316598, 110.57721117805801, 0.0010401610396939813, 13.742789946709559,
+                engage_time=0.14488850077207538))
+    model = Model(rods=rods, friction=Friction(mu=0.0, active="after-approach"),
+                  simulation=Simulation(t_end=2.3099818870087185, dt=0.002))
+    r = fc.simulate(model, rtol=1e-7)
+    assert r.status in (fc.Status.SEPARATION, fc.Status.CAPTURE, fc.Status.T_END)
+    steps = np.diff(r.t)
+    assert np.all(steps >= 0.0) and r.t[-1] > 0.3

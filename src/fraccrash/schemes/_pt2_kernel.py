@@ -1225,7 +1225,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 continue
             sp[SP_ERR_X] += le_x
             grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
-            prop = _level_below(min(h, tau * grow), h)   # a step of the ladder (see _level)
+            # a step of the ladder (see _level), grown from at least GRADE_FLOOR h: a step cut at an event just
+            # after its node can be far shorter (1e-19 was seen), and five times that, five times again, ... fell
+            # below the time's rounding, a step of length 0 (a division by zero in the trial)
+            prop = _level_below(min(h, max(tau, GRADE_FLOOR * h) * grow), h)
             if not (prop >= tau_next and prop < STEP_KEEP * tau_next):
                 tau_next = prop   # else keep the step: its uniform weights are computed (see _init_uniform)
         any_hit = False
