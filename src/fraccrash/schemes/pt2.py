@@ -55,7 +55,9 @@ when every rod has left the wall after the approach), discretised at second orde
   grow from theta dt with ratio 1 + (ratio - 1) dt / t_r instead: a yield inside the layer turns the layer's
   error into a plastic set that stays, so that error must fall with dt. Every rod keeps its own law
   whatever t_r (no switch to the tau_f -> 0 limit: for small alpha the "layer" has a t^-alpha tail and
-  the limit is a different law).
+  the limit is a different law). An alpha = 1 Kelvin-Voigt rod damps the block at the rate eps tau_x: its
+  layers are graded the same way with t_r = 1 / (eps tau_x) (in a step with eps tau_x tau > 2 the
+  trapezoidal mechanics flips the velocity's sign and the damper's force would fake a separation).
 * **Fast memory** (:mod:`fraccrash.fractional.soe`): history older than one nominal step is carried
   by a sum-of-exponentials compression of the kernel (relative error ``soe_tol`` on [dt, t_end]),
   updated exactly for the piecewise-linear integrand: O(K) per step, K ~ 40, O(N K) per run.
@@ -192,7 +194,16 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         # Kelvin-Voigt with 1 - alpha < 1e-10: I^(1-alpha) is the identity to that accuracy (and its kernel
         # could not be compressed): the alpha = 1 form. The alpha = 1 Zener rod has no memory either.
         nomem = (kind == K.KIND_KV and 1.0 - alpha < 1e-10) or kind == K.KIND_ZENER1
-        trel = tau_f ** (1.0 / alpha) if (grade and kind != K.KIND_KV) else -1.0
+        if not grade or (kind == K.KIND_KV and not nomem):
+            trel = -1.0   # no grading, or a fractional Kelvin-Voigt rod (its own algebraic grading, KV_GRADE_T)
+        elif kind == K.KIND_KV:
+            # an alpha = 1 Kelvin-Voigt rod damps the block at the rate eps tau_x (unit mass): in a step with
+            # eps tau_x tau > 2 the trapezoidal mechanics flips the velocity's sign (its factor
+            # (1 - c tau / 2) / (1 + c tau / 2)), so the damper's force eps tau_x v turned negative and logged a
+            # separation and a re-contact at the contact instant. The contact layer is graded on 1 / (eps tau_x)
+            trel = 1.0 / (r.eps * r.tau_x)
+        else:
+            trel = tau_f ** (1.0 / alpha)
         fy = math.inf if r.yield_force is None else float(r.yield_force)
         params.append([kind, ka, 0.0 if nomem else 1.0 / math.gamma(ka), float(nomem), r.tau_x, tau_f, r.eps, fy,
                        0.0 if r.hardening is None else r.hardening, math.nan if r.gap is None else r.gap,
