@@ -626,9 +626,11 @@ def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
     grading of _grade_layer: (1 - theta) / (ratio - 1) t_r); over it the compression grows by at most
     dy = 2 L (|v_n| + L (|a_n| + 2 mu)) (twice the estimate with the acceleration at n, or after a friction
     flip, held), and a Zener rod's force by at most its glassy modulus G(0) = eps max(1, tau_x / tau_f) times
-    that (its relaxation modulus decreases from G(0)). This ignores the recovery of an earlier unloading,
-    which can raise the force after a re-contact or a friction switch. (A Kelvin-Voigt rod has no t_r and
-    no graded layer: never asked.)"""
+    that (its relaxation modulus decreases from G(0)). An alpha = 1 Kelvin-Voigt rod (t_r = 1 / (eps tau_x),
+    the damping of its contact layer) has no glassy modulus: its force eps (y + tau_x y') grows by at most
+    eps (dy + tau_x dy / L) over the layer, i.e. G = eps (1 + tau_x / L). This ignores the recovery of an
+    earlier unloading, which can raise the force after a re-contact or a friction switch. (A fractional
+    Kelvin-Voigt rod has no t_r and no graded layer: never asked.)"""
     if ri[i, RI_HAS_SL] == 0:
         return False
     trel = rp[i, RP_TREL]
@@ -636,7 +638,8 @@ def _yield_in_layer(i, n, h, f, cfg, nodes, rp, ri):
         return False
     L = 3.0 * trel
     dy = 2.0 * L * (abs(nodes[ND_V, n]) + L * (abs(nodes[ND_A, n]) + 2.0 * cfg[CF_MU]))
-    g0 = rp[i, RP_EPS] * max(1.0, rp[i, RP_TAU_X] / rp[i, RP_TAU_F])
+    tf = rp[i, RP_TAU_F]
+    g0 = rp[i, RP_EPS] * (max(1.0, rp[i, RP_TAU_X] / tf) if tf > 0.0 else 1.0 + rp[i, RP_TAU_X] / L)
     return f + g0 * dy >= rp[i, RP_FY] + rp[i, RP_HARD] * rp[i, RP_P]
 
 
