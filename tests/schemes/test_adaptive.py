@@ -343,11 +343,9 @@ def test_ladder_rows_kept_between_runs_change_no_bit():
     assert np.array_equal(first.forces["short"], again.forces["short"])
 
 
-def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
-    """A model from a harsher randomized sweep (five rods: fractional Kelvin-Voigt rods with alpha 0.04-0.05, one
-    with a slider): at rtol = 1e-7 an event was located 1.5e-19 after a node, the next steps were proposed from
-    that length (five times it, five times again, ...) and fell below the time's rounding: a step of length 0,
-    and the kernel raised ZeroDivisionError. The proposal now grows from at least GRADE_FLOOR dt."""
+def _sweep_model_107():
+    """Seed 107 of tests/schemes/test_harsh_randomized.py (five rods: fractional Kelvin-Voigt rods with alpha
+    0.04-0.05, one with a slider), written out."""
     from fraccrash.model import Friction, Model, Rod, Simulation
 
     rods = (Rod("r0", 0.043968457542483214, 309.53088323891313, 0.0, 0.016371988265431354, gap=0.0),
@@ -358,9 +356,34 @@ def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
                 engage_time=0.44518488623382824),
             Rod("r4", 0.22685330538316598, 110.57721117805801, 0.0010401610396939813, 13.742789946709559,
                 engage_time=0.14488850077207538))
-    model = Model(rods=rods, friction=Friction(mu=0.0, active="after-approach"),
-                  simulation=Simulation(t_end=2.3099818870087185, dt=0.002))
-    r = fc.simulate(model, rtol=1e-7)
+    return Model(rods=rods, friction=Friction(mu=0.0, active="after-approach"),
+                 simulation=Simulation(t_end=2.3099818870087185, dt=0.002))
+
+
+def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
+    """At rtol = 1e-7 an event of _sweep_model_107 was located 1.5e-19 after a node, the next steps were proposed
+    from that length (five times it, five times again, ...) and fell below the time's rounding: a step of length
+    0, and the kernel raised ZeroDivisionError. The proposal now grows from at least GRADE_FLOOR dt."""
+    r = fc.simulate(_sweep_model_107(), rtol=1e-7)
     assert r.status in (fc.Status.SEPARATION, fc.Status.CAPTURE, fc.Status.T_END)
     steps = np.diff(r.t)
     assert np.all(steps >= 0.0) and r.t[-1] > 0.3
+
+
+def test_an_event_just_after_a_node_happens_at_the_node():
+    """The same run then took a step of 2.8e-17 between a slider's yield and a separation: over it the rod's
+    force (terms ~ 1 / tau) was rounding, the slider slipped by 3e3 and the run went on through 17 spurious
+    separations and re-contacts to an impact end at t = 0.818 instead of 0.317. An event located within
+    EVENT_AT_NODE dt of its node is now applied at the node. The end of the impact against fixed steps of
+    dt / 16 (0.3170630), whose own error is below 1e-6 there. (At rtol = 1e-6 it is 8.8e-5 early: that run
+    locates the slider's yield end 3e-4 early, at rtol = 1e-5 4.4e-4 late, an error the control of x does not
+    see; at 1e-7 and 1e-8, 1.4e-4 and 6e-6 late.)"""
+    model = _sweep_model_107()
+    ref = fc.simulate(model, dt=1.25e-4)
+    for rtol in (1e-7, 1e-8):
+        r = fc.simulate(model, rtol=rtol)
+        assert r.script is ref.script
+        assert abs(r.events[-1].t - ref.events[-1].t) < 2e-5, rtol
+        ev = r.events
+        assert not [(a, b) for a, b in zip(ev, ev[1:]) if a.rod == b.rod and a.t == b.t
+                    and {a.kind, b.kind} == {fc.EventKind.SEPARATION, fc.EventKind.RECONTACT}], rtol

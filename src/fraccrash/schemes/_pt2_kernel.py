@@ -48,6 +48,8 @@ KIND_KV = 1
 KIND_ZENER1 = 2
 
 GRADE_FLOOR = 1e-9
+EVENT_AT_NODE = 1e-12
+"""An event located within this fraction of dt after a node is applied at the node (no step that short)."""
 RHO_TRAP = 1e3
 BE_MAX = 1e-3
 KV_GRADE_T = 0.01
@@ -1209,6 +1211,11 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 if hi < best:
                     best = hi
                     best_c = c
+        if (immediate < 0 and best_c >= 0 and best <= EVENT_AT_NODE * h
+                and cand[CA_TYPE, best_c] in (_C_CONTACT, _C_SEPARATION, _C_RECONTACT, _C_YIELD)):
+            # located within EVENT_AT_NODE dt of node n: it happens at the node. A step that short is rounding:
+            # a rod's force A y + B over it has terms ~ 1 / tau (2.8e-17 made a slider slip by 3e3)
+            immediate = best_c
         if immediate >= 0:
             # the event happens at node n itself (e.g. a rod engaged while the block moves away)
             nev = _event_at_node(immediate, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind, ev_rod,

@@ -36,7 +36,8 @@ when every rod has left the wall after the approach), discretised at second orde
   re-contact; the velocity for approach end, stick and reversal, and -s v / tau in a step that starts at
   rest and slips along s) are evaluated on the step map tau -> state(t_n + tau), and the earliest sign
   change is located by the Illinois method to 1e-13 of the step; the step is then re-taken to that
-  instant, so every event time is a grid node (engage_time is a node by construction) and friction
+  instant (an event within EVENT_AT_NODE = 1e-12 dt of the step's start happens at its node: a shorter step is
+  rounding), so every event time is a grid node (engage_time is a node by construction) and friction
   never acts along the motion. At a velocity zero the static condition |F| <= mu decides capture (the
   run stops) or slip in the direction of -F.
 * **Plastic sliders** (issue 11; ``Rod.yield_force``, ``Rod.hardening``): a rod's compression is
