@@ -113,7 +113,8 @@ RP_AG_R = 30
 RP_AG_T = 31
 RP_HU = 32          # the uniform step the weights RP_W2L..RP_W1R and SOE_EW2..SOE_P1 are for (fixed steps: h)
 RP_GR_RATIO = 33    # ratio of the current layer's graded steps (see _grade_layer)
-N_RP = 34
+RP_PDOT_NODE = 34   # p' at node n, second order (an alpha = 1 Zener step starts from y_ve' = v - p')
+N_RP = 35
 # ri[i, :]: rod i's integer state
 RI_ENGAGED = 0
 RI_START = 1        # node of the rod's first contact (its memory starts there)
@@ -462,7 +463,7 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
         ep = rp[i, RP_EPS]
         if rp[i, RP_KIND] == KIND_ZENER1:
             # y_ve' = v - p' at the node (p' = 0 unless the slider slips; only the exponential branch uses it)
-            A[i], B[i] = _zener1_step(tau, tx, rp[i, RP_TAU_F], ep, rp[i, RP_Y], vn - rp[i, RP_PDOT], rp[i, RP_F],
+            A[i], B[i] = _zener1_step(tau, tx, rp[i, RP_TAU_F], ep, rp[i, RP_Y], vn - rp[i, RP_PDOT_NODE], rp[i, RP_F],
                                       rp[i, RP_CONTACT] != 0.0)
             bp[i] = _gref(rp, i) - B[i] / A[i]
             if rp[i, RP_FY] < math.inf:
@@ -990,6 +991,7 @@ def _apply_hits(n1, nc, cfg, nodes, rp, ri, mem, rout, cand, ev_t, ev_kind, ev_r
         elif ctype == _C_YIELD_END:
             rp[i, RP_SLIPPING] = 0.0
             rp[i, RP_PDOT] = 0.0
+            rp[i, RP_PDOT_NODE] = 0.0
             rp[i, RP_SLIP_STEP] = 0.0
             nev = _record(ev_t, ev_kind, ev_rod, nev, tn, EV_YIELD_END, i)
         elif ctype == _C_STOP or ctype == _C_STOP0:
@@ -1263,6 +1265,15 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             if ri[i, RI_HAS_SL] != 0 and engaged:
                 if tau > 1e-9 * h:
                     dpi = wk[WK_P, i] - rp[i, RP_P]
+                    h1 = rp[i, RP_SLIP_STEP]
+                    if rp[i, RP_SLIPPING] != 0.0 and dpi > 0.0 and h1 > 0.0:
+                        # p' at the new node from the quadratic through the last three p (both steps slipped):
+                        # second order, where the last step's mean rate is first order (it made the exponential
+                        # alpha = 1 Zener step, which starts from y_ve' = v - p', first order with a slipping slider)
+                        d1 = rp[i, RP_PDOT] * h1
+                        rp[i, RP_PDOT_NODE] = dpi * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau))
+                    else:
+                        rp[i, RP_PDOT_NODE] = dpi / tau
                     rp[i, RP_PDOT] = dpi / tau
                     rp[i, RP_SLIP_STEP] = tau if (rp[i, RP_SLIPPING] != 0.0 and dpi > 0.0) else 0.0
                 rp[i, RP_P] = wk[WK_P, i]
