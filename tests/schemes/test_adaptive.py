@@ -387,3 +387,21 @@ def test_an_event_just_after_a_node_happens_at_the_node():
         ev = r.events
         assert not [(a, b) for a, b in zip(ev, ev[1:]) if a.rod == b.rod and a.t == b.t
                     and {a.kind, b.kind} == {fc.EventKind.SEPARATION, fc.EventKind.RECONTACT}], rtol
+
+
+def test_the_error_control_sees_a_slipping_slider():
+    """While a slider slips, x is smooth (the rod's force is pinned at its yield force), so a control of x alone
+    never shortened a step for the slip: on _sweep_model_107 at rtol = 1e-7 the yield end came 1.4e-4 late and x
+    was 5.4e-6 off. The plastic set's local error now counts too. Against fixed steps of dt / 64."""
+    model = _sweep_model_107()
+    ref = fc.simulate(model, dt=model.simulation.dt / 64)
+    r = fc.simulate(model, rtol=1e-7)
+    end_ref = [e.t for e in ref.events if e.kind is fc.EventKind.YIELD_END]
+    end = [e.t for e in r.events if e.kind is fc.EventKind.YIELD_END]
+    assert len(end) == len(end_ref) == 1 and abs(end[0] - end_ref[0]) < 1e-5
+    tq = np.linspace(0.0, min(r.t[-1], ref.t[-1]), 3000)
+    t1, i1 = np.unique(r.t, return_index=True)
+    t2, i2 = np.unique(ref.t, return_index=True)
+    x_run = CubicHermiteSpline(t1, r.x[i1], r.v[i1])(tq)
+    err = np.max(np.abs(x_run - CubicHermiteSpline(t2, ref.x[i2], ref.v[i2])(tq)))
+    assert err <= 5e-7   # measured 3.8e-9

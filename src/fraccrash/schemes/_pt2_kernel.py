@@ -1230,6 +1230,16 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
         if adaptive:
             err, le_x = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
+            for i in range(R):
+                # a slider slipping through this step and the last: its plastic set's local error, like x's
+                # from the change of its rate over the step (p' at the node, second order, to the step's mean
+                # rate; tau^2 |dp'| / 6). x is smooth while a slider slips, so without it the steps never
+                # shortened for the slip: a yield end was located 4e-4 late at rtol = 1e-5
+                h1 = rp[i, RP_SLIP_STEP]
+                dpi = wk[WK_P, i] - rp[i, RP_P]
+                if ri[i, RI_HAS_SL] != 0 and h1 > 0.0 and dpi > 0.0 and rp[i, RP_SLIPPING] != 0.0:
+                    le_p = abs(dpi / tau - rp[i, RP_PDOT_NODE]) * tau * tau / 6.0
+                    err = max(err, le_p / ((atol + rtol * abs(wk[WK_P, i])) * STEP_PER_UNIT_TIME * tau))
             if err > 1.0 and tau > GRADE_FLOOR * h:
                 # rejected: nothing is committed; redo the step shorter
                 tau_next = _level_below(tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err)), h)
