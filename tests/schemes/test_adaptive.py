@@ -374,10 +374,10 @@ def test_an_event_just_after_a_node_happens_at_the_node():
     """The same run then took a step of 2.8e-17 between a slider's yield and a separation: over it the rod's
     force (terms ~ 1 / tau) was rounding, the slider slipped by 3e3 and the run went on through 17 spurious
     separations and re-contacts to an impact end at t = 0.818 instead of 0.317. An event located within
-    EVENT_AT_NODE dt of its node is now applied at the node. The end of the impact against fixed steps of
-    dt / 16 (0.3170630), whose own error is below 1e-6 there. (At rtol = 1e-6 it is 8.8e-5 early: that run
-    locates the slider's yield end 3e-4 early, at rtol = 1e-5 4.4e-4 late, an error the control of x does not
-    see; at 1e-7 and 1e-8, 1.4e-4 and 6e-6 late.)"""
+    EVENT_AT_NODE dt of its node is now applied at the node (since the slider counts in the error control this
+    run no longer meets such an event; tests/schemes/test_codes.py builds one). The end of the impact against
+    fixed steps of dt / 16 (0.3170630), whose own error is below 1e-6 there. (Coarser tolerances locate the
+    slider's yield end less well: 1.3e-5 early at rtol = 1e-6, 2.4e-4 early at 1e-5.)"""
     model = _sweep_model_107()
     ref = fc.simulate(model, dt=1.25e-4)
     for rtol in (1e-7, 1e-8):
