@@ -8,11 +8,13 @@ slider bound dividing by tau_f = 0) and the false separations of stiff Kelvin-Vo
 200 of them: fixed and error-controlled runs complete, their events are in time order and every rod's events
 follow its contact, and the error-controlled runs (rtol = 1e-7) keep every invariant.
 
-Not asserted, because it does not hold on every model yet: on the 1000 models, three fixed-step runs at the
-model's dt report a force while separated (up to 2e-4 of the peak force, where a stiff damper with a slider
-separates and re-contacts at the approach end's instant) and one reports energy created (1.6e-7 of KE(0)), all
-four passing at dt / 16; one error-controlled run at rtol = 1e-7 (seed 807, outside the 200 here) reports
-energy created 1.6e-9 > 1e-9, and passes at rtol = 1e-9. The invariants report them, as they should.
+Not asserted, because it does not hold on every model yet: on the 1000 models, two fixed-step runs at the
+model's dt report a force while separated (4.4e-5 and 2e-4 of the peak force, where a stiff damper with a
+slider separates and re-contacts at the approach end's instant), two at dt / 4 (the first of them, and one at
+1e-6), and one at dt reports energy created (1.6e-7 of KE(0)); all pass at dt / 16. One error-controlled run at
+rtol = 1e-7 (seed 807, outside the 200 here) reports energy created 1.8e-9 > 1e-9 and passes at rtol = 1e-9.
+The invariants report them, as they should. One run at the model's dt (seed 794, an impact of 0.003 time
+units at dt = 2e-3) ends in another script than at dt / 4 and with error control: it is not resolved.
 """
 
 from __future__ import annotations
