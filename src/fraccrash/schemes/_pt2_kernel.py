@@ -707,6 +707,13 @@ def _gref(rp, i):
     return rp[i, RP_GREF]
 
 
+@njit(inline="always", refcount=False)
+def _end_slope(d1, h1, d2, tau):
+    """The slope at the last of three values, d1 and d2 apart over steps h1 and tau: the quadratic through them
+    (second order). A slipping slider's p' at a step's end: the yield-end event function and RP_PDOT_NODE."""
+    return d2 * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau))
+
+
 @njit(helper=True, refcount=False)
 def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
     """Event functions, normalised so that the event has happened when psi > 0.
@@ -736,8 +743,7 @@ def _psi(ctype, s, dx, v1, ogap, fyl, d2, pd1, h1, tau, h):
             if tau < 1e-12 * h:
                 return -1.0
             return -fyl
-        d1 = pd1 * h1
-        return -(d2 * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau)))
+        return -_end_slope(pd1 * h1, h1, d2, tau)
     if ctype == _C_STOP0:
         return -s * v1 / tau
     return -s * v1
@@ -1280,8 +1286,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                         # p' at the new node from the quadratic through the last three p (both steps slipped):
                         # second order, where the last step's mean rate is first order (it made the exponential
                         # alpha = 1 Zener step, which starts from y_ve' = v - p', first order with a slipping slider)
-                        d1 = rp[i, RP_PDOT] * h1
-                        rp[i, RP_PDOT_NODE] = dpi * (2.0 * tau + h1) / (tau * (h1 + tau)) - d1 * tau / (h1 * (h1 + tau))
+                        rp[i, RP_PDOT_NODE] = _end_slope(rp[i, RP_PDOT] * h1, h1, dpi, tau)
                     else:
                         rp[i, RP_PDOT_NODE] = dpi / tau
                     rp[i, RP_PDOT] = dpi / tau

@@ -184,7 +184,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     adaptive = rtol > 0.0 or atol > 0.0
     win = ADAPTIVE_WINDOW * dt if adaptive else dt
     # one pass over the rods, in Python scalars (a call's set-up is part of every fit and atlas evaluation)
-    params, soes, has_sl, rod_ints = [], [], [], []
+    params, soes, rod_ints = [], [], []
     fine_steps = 0.0
     for r in rods:
         alpha, tau_f = r.alpha, r.tau_f
@@ -213,7 +213,6 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
         sk = None if nomem else soe_kernel(float(ka), win * (1.0 - 1e-8), t_end + 2 * dt, soe_tol)
         soes.append(sk)
         rod_ints.append((0 if sk is None else sk.size, int(fy < math.inf), int(kind == K.KIND_KV and not nomem)))
-        has_sl.append(fy < math.inf)
         if fy < math.inf and trel > dt and grade_theta * trel < dt:
             # a slider rod's dt-scaled graded layer (_grade_layer) has ~ln(1/theta) t_r / ((ratio - 1) dt) steps
             fine_steps += math.log(1.0 / grade_theta) * trel / ((grade_ratio - 1.0) * dt)
@@ -267,7 +266,7 @@ def integrate_pt2(model: Model, dt: float, t_end: float, *, memory: str = "soe",
     f, fl, pl = rout[:, :, :m].copy()
     events = decode_events(model, ev_t, ev_kind, ev_rod, nev)
     return RawTrajectory(t=t, x=x, v=v, a=a, forces=f, forces_left=fl, friction=q, phase=phase[:m].copy(),
-                         events=events, status=STATUS[status], plastic=pl if any(has_sl) else None,
+                         events=events, status=STATUS[status], plastic=pl if any(k[1] for k in rod_ints) else None,
                          rejected=int(sp[K.SP_REJECTED]),
                          error_estimate=float(sp[K.SP_ERR_X]) if adaptive else math.nan)
 
