@@ -98,14 +98,19 @@ def test_events_and_x_match_the_kelvin_voigt_reference(seed):
     assert r.t.size < 1.2 * T_END / DT + 100 and r.invariants.ok, r.message
 
 
+def _runs_and_reference(seed):
+    """Draw ``seed``'s model, its Kelvin-Voigt reference and its runs at dt = 4e-4 ... 5e-5 (convergence tests)."""
+    model, rods, mu = _draw(seed)
+    ref = kv_reference(rods, mu, "after-approach", T_END)
+    return ref, [(dt, fc.simulate(model, dt=dt)) for dt in (4e-4, 2e-4, 1e-4, 5e-5)]
+
+
 @pytest.mark.parametrize("seed", [1, 3, 8])   # a capture, and two separations after the friction switch
 def test_x_converges_at_order_two_through_the_loaded_layers(seed):
     # measured over seeds 0-9: slopes 1.92-2.00, errors 5.4e-10 ... 1.3e-8 at dt = 5e-5
-    model, rods, mu = _draw(seed)
-    ref = kv_reference(rods, mu, "after-approach", T_END)
+    ref, runs = _runs_and_reference(seed)
     rec = EOCRecorder("x")
-    for dt in (4e-4, 2e-4, 1e-4, 5e-5):
-        r = fc.simulate(model, dt=dt)
+    for dt, r in runs:
         tt = r.t[r.t <= min(r.t[-1], ref.segments[-1][1])]
         rec.add(dt, float(np.max(np.abs(r.x[: tt.size] - ref.state(tt)[0]))))
     assert 1.85 <= rec.order <= 2.3, rec.table()
@@ -117,11 +122,9 @@ def test_the_force_converges_at_order_two_through_the_contact_layers(seed):
     # the near-Kelvin-Voigt rod's force at times 4e-4 apart, away from events (2e-3), against the reference.
     # Measured over seeds 0-9: slopes 1.92-2.00; while its force rang (before _commit_l_stable) 1.03-1.50 on
     # eight of them, the ringing's amplitude falling only like dt
-    model, rods, mu = _draw(seed)
-    ref = kv_reference(rods, mu, "after-approach", T_END)
+    ref, runs = _runs_and_reference(seed)
     rec = EOCRecorder("f")
-    for dt in (4e-4, 2e-4, 1e-4, 5e-5):
-        r = fc.simulate(model, dt=dt)
+    for dt, r in runs:
         tq = np.arange(1, int(min(r.t[-1], ref.segments[-1][1]) / 4e-4)) * 4e-4
         tq = tq[_away_from_events(tq, r)]
         nodes = np.array([int(np.argmin(np.abs(r.t - t))) for t in tq])
