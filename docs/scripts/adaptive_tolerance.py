@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / "tests" / "schemes"))
 from test_randomized import random_model  # noqa: E402
 
 TOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
-SEEDS = (1, 2, 3, 5, 6, 7, 9, 10, 11)
+SEEDS = (1, 2, 3, 5, 6, 7, 9, 10, 11, 249, 394)
 
 
 def _x_at(r, tq):

@@ -1,8 +1,8 @@
 """Error-controlled stepping of ``pt2`` (``simulate(model, rtol=..., atol=...)``).
 
-The reference is ``pt2`` itself at fixed steps dt = 2e-5 and 1e-5, Richardson-extrapolated (its order 2 is
-verified against independent references in the convergence tests); its own error is <= 2e-9 on these
-models (the difference of the dt = 1e-5 run from the extrapolation). The measured achieved/requested ratios
+The reference is ``pt2`` itself at fixed steps, Richardson-extrapolated (its order 2 is verified against
+independent references in the convergence tests): dt = 1e-5 and 5e-6 for the tolerance test, whose own error
+(against the extrapolation of 2e-5 and 1e-5) is measured in the test. The measured achieved/requested ratios
 are in docs/numerics.md.
 """
 
@@ -20,10 +20,10 @@ from fraccrash.errors import InputError
 from fraccrash.modelfile import load_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_randomized import random_model  # noqa: E402
+from test_randomized import N_MODELS, random_model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-TOLS = (1e-5, 1e-6, 1e-7, 1e-8)
+TOLS_ALL = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 
 
 def _x_at(r, tq):
@@ -34,28 +34,63 @@ def _x_at(r, tq):
 def _cases():
     out = [(p.stem, load_model(p), None) for p in sorted((ROOT / "examples").glob("paper-two-rod-*al.toml"))]
     out.append(("paper-one-rod", load_model(ROOT / "examples" / "paper-one-rod.toml"), None))
-    out += [(f"random-{s}", random_model(s), 1.0) for s in (1, 3, 6)]
+    # the whole randomized set, and seed 394 of its generator (one fractional Kelvin-Voigt rod), where the
+    # estimate of x's error alone reached 7.1 times the tolerance at 1e-9 (see RATIO_SEEN)
+    out += [(f"random-{s}", random_model(s), 1.0) for s in (*range(N_MODELS), 394)]
     return out
+
+
+RATIO_SEEN = 3.0
+"""Achieved / requested at rtol = 1e-9 is at most this. Measured: at most 2.53 over the generator's seeds 0-449
+with the velocity's share of the error in the criterion; with x's own estimate alone the ratio grew with
+log(1/tol) (about +1.4 per decade) and reached 4.1 on this set (seed 26), 5.9 and 7.1 on seeds 249 and 394."""
 
 
 @pytest.mark.parametrize("name, model, t_end", _cases(), ids=[c[0] for c in _cases()])
 def test_error_proportional_to_tolerance(name, model, t_end):
-    coarse = fc.simulate(model, dt=2e-5, t_end=t_end)
-    fine = fc.simulate(model, dt=1e-5, t_end=t_end)
+    """Issue 14, item 1: the achieved max error in x within 5 times the tolerance for rtol = 1e-4 ... 1e-9, and
+    falling with it; the reference is Richardson's extrapolation of fixed steps 1e-5 and 5e-6 (its own error
+    measured against 2e-5 and 1e-5 is ``ref_err``; where the run is as accurate as that, it is not asked to
+    fall further)."""
+    coarse, fine, finer = (fc.simulate(model, dt=d, t_end=t_end) for d in (2e-5, 1e-5, 5e-6))
+    t_ref = min(coarse.t[-1], fine.t[-1], finer.t[-1])
+    tq0 = finer.t[finer.t <= t_ref]
+    ref_err = float(np.max(np.abs((4.0 * _x_at(fine, tq0) - _x_at(coarse, tq0)) / 3.0
+                                  - (4.0 * _x_at(finer, tq0) - _x_at(fine, tq0)) / 3.0)))
     errors = []
-    for tol in TOLS:
+    for tol in TOLS_ALL:
         r = fc.simulate(model, dt=1e-3, t_end=t_end, rtol=tol, atol=tol)
         assert r.invariants.ok, r.message
-        assert r.script == fine.script
-        tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
-        ref = (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0
+        assert r.script == finer.script
+        # a rejected step is an error estimate's surprise: a few, not a storm (the steps it would take to the
+        # floor, or 1e-7 steps for a 1e-5 stretch, have been seen, see _pt2_kernel._v_error)
+        assert r.stepping.rejected <= 0.05 * r.stepping.accepted + 20, (tol, r.stepping)
+        tq = r.t[r.t <= t_ref]
+        ref = (4.0 * _x_at(finer, tq) - _x_at(fine, tq)) / 3.0
         errors.append(float(np.max(np.abs(r.x[: tq.size] - ref))))
-    ratios = np.array(errors) / np.array(TOLS)
-    # never more than 5 times the tolerance asked for ...
+    ratios = np.array(errors) / np.array(TOLS_ALL)
+    # never more than 5 times the tolerance asked for, and not growing as the tolerance falls ...
     assert np.all(ratios <= 5.0), ratios
-    # ... and falling with it: not increasing, and at least 5 times smaller for 100 times smaller a tolerance
-    assert all(b <= a * 1.05 for a, b in zip(errors, errors[1:])), errors
-    assert errors[3] <= errors[1] / 5.0, errors
+    assert ratios[-1] <= RATIO_SEEN, ratios
+    # ... and falling with it from rtol = 1e-6 on: never increasing, and at least 5 times smaller from 1e-7 to
+    # 1e-9. At 1e-4 and 1e-5 dt (1e-3), not the tolerance, sets most steps, and a few steps placed otherwise can
+    # move the error either way (+44 % from 1e-4 to 1e-5 on random-2)
+    floor = 3.0 * ref_err
+    assert all(b <= a * 1.05 or b <= floor for a, b in zip(errors[2:], errors[3:])), (errors, ref_err)
+    assert errors[-1] <= errors[-3] / 5.0 or errors[-1] <= floor, (errors, ref_err)
+
+
+@pytest.mark.parametrize("seed", [15, 171])
+def test_velocity_error_estimate_does_not_storm(seed):
+    """Two models of the randomized generator (outside the set above) on which early forms of the velocity's
+    error estimate failed: seed 15 (a rod whose relaxation no step resolves; differences over unequal steps
+    read its step-dependent force error as a'' ~ 1e5: 199,255 steps, 48,528 rejected at 1e-9) and seed 171 (an
+    alpha = 0.97 Kelvin-Voigt rod; a ringing estimate kept for good pinned the steps at the floor and the run
+    never ended). Measured now: 42,504 and 35,128 steps, 12 and 64 rejected."""
+    model = random_model(seed)
+    r = fc.simulate(model, dt=1e-3, t_end=1.0, rtol=1e-9, atol=1e-9)
+    assert r.invariants.ok, r.message
+    assert r.stepping.accepted < 60_000 and r.stepping.rejected <= 0.01 * r.stepping.accepted, r.stepping
 
 
 def test_stepping_record_and_rejections():

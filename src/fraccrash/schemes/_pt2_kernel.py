@@ -764,6 +764,11 @@ STEP_KEEP = 1.5
 """An accepted step that could grow by less than this factor is kept as it is (its weights are reused)."""
 STEP_PER_UNIT_TIME = 1.0
 """The local error in x allowed per unit (dimensionless) time, relative to the tolerance."""
+V_KEEP = 3
+"""Steps for which the velocity's last error estimate is reused while the steps change (see _v_error). A limit,
+not a tuned value: with an estimate over four equal steps only, one kept for good pinned the steps at the
+floor (seed 171 of the randomized generator); with the estimate of _v_error, keeping it for good changes
+little there (110 rejected steps at rtol = 1e-9 instead of 64) and the limit is a guard."""
 
 
 @njit(inline="always", refcount=False)
@@ -780,6 +785,52 @@ def _step_error(tau, xn, x1, an, a1, rtol, atol):
     """
     le_x = abs(a1 - an) * tau * tau / 12.0
     return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
+
+
+@njit(helper=True, refcount=False)
+def _v_horizon(rp, ri):
+    """How long a velocity error stays in x, for the rods in contact now: min(1, 1/omega), omega the natural
+    frequency of the (unit) block on them, omega^2 = sum_i k_i(omega) with each rod law's dynamic stiffness
+    k_i(w) = eps (1 + tau_x w^alpha) / (1 + tau_f w^alpha) (a slipping slider in series with its hardening H:
+    k H / (k + H)). A velocity error dv moves x by about dv min(t, 1/omega) (an oscillation of amplitude
+    dv / omega), and 1 is the horizon of x's own criterion (STEP_PER_UNIT_TIME). Found by fixed-point
+    iteration (k grows like w^alpha, alpha <= 1, so w -> sqrt(sum k(w)) contracts); computed at each event."""
+    R = rp.shape[0]
+    w = 1.0
+    for _ in range(30):
+        S = 0.0
+        for i in range(R):
+            if ri[i, RI_ENGAGED] == 0 or ri[i, RI_CONTACT] == 0:
+                continue
+            wa = w ** rp[i, RP_ALPHA]
+            k = rp[i, RP_EPS] * (1.0 + rp[i, RP_TAU_X] * wa) / (1.0 + rp[i, RP_TAU_F] * wa)
+            if rp[i, RP_SLIPPING] != 0.0:
+                k = k * rp[i, RP_HARD] / (k + rp[i, RP_HARD])
+            S += k
+        if S <= 1.0:
+            return 1.0
+        w_new = math.sqrt(S)
+        if abs(w_new - w) <= 1e-3 * w:
+            return 1.0 / w_new
+        w = w_new
+    return 1.0 / w
+
+
+@njit(inline="always", refcount=False)
+def _v_error(n, tau, a1, t, a, t_ev, tol_t):
+    """|a''| over the step of length tau from node n, or -1 (the velocity's local error is tau^3 a'' / 12).
+
+    Taken over steps of tau's length after the last event (t_ev) only: with the last three steps,
+    (a_{n+1} - a_n - a_{n-1} + a_{n-2}) / (2 tau^2), differences over two steps, in which a force ringing from
+    step to step (the trapezoid's parasitic root near -1 against a stiff damper) cancels; else with the last
+    one, (a_{n+1} - 2 a_n + a_{n-1}) / tau^2. Over unequal steps an error of the rods' quadrature that depends
+    on the step's length (an unresolved rod's force) does not cancel: differences there saw it as a'' ~ 1e5 and
+    shrank the steps to 1e-7 where x's error allowed 1e-5 (seed 15 of the randomized generator)."""
+    if n < 1 or t[n - 1] < t_ev - tol_t or abs(t[n] - t[n - 1] - tau) > 1e-12 * tau:
+        return -1.0
+    if n >= 2 and t[n - 2] >= t_ev - tol_t and abs(t[n - 1] - t[n - 2] - tau) <= 1e-12 * tau:
+        return abs(a1 - a[n] - a[n - 1] + a[n - 2]) / (2.0 * tau * tau)
+    return abs(a1 - 2.0 * a[n] + a[n - 1]) / (tau * tau)
 
 
 @njit(inline="always", refcount=False)
@@ -1108,6 +1159,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     adaptive = rtol > 0.0 or atol > 0.0
     levels = soe.shape[0] > N_SOE   # the step ladder's SOE updates (error-controlled runs, see _level)
     tau_next = h          # error-controlled stepping: the next step to try
+    no_grow = False       # a step was rejected: the next accepted one proposes no longer step
+    t_ev = 0.0            # the last event's node (the velocity's error estimate spans none, see _v_error)
+    a2_last = -1.0        # the last |a''| estimate (-1: none since t_ev) and the steps since it was made
+    a2_age = 0
 
     n = 0
     v[0] = 1.0
@@ -1123,6 +1178,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
         rp[i, RP_CONTACT] = 1.0 if ri[i, RI_CONTACT] != 0 else 0.0
     q[0] = q_now
     a[0] = -(F0 + q_now)
+    theta_v = _v_horizon(rp, ri) if adaptive else 1.0   # how long a velocity error stays in x (_v_horizon)
     phase[0] = PH_APPROACH if ever_contact else PH_FREE
 
     while True:
@@ -1228,6 +1284,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             # the event happens at node n itself (e.g. a rod engaged while the block moves away)
             nev = _event_at_node(immediate, n, cfg, nodes, rp, ri, soe, mem, rout, cand, ev_t, ev_kind, ev_rod,
                                  nev)
+            if adaptive:
+                t_ev = t[n]
+                a2_last = -1.0
+                theta_v = _v_horizon(rp, ri)
             ever_contact = ever_contact or cand[CA_TYPE, immediate] == _C_CONTACT
             continue
         if best_c >= 0:
@@ -1246,13 +1306,37 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 if ri[i, RI_HAS_SL] != 0 and h1 > 0.0 and dpi > 0.0 and rp[i, RP_SLIPPING] != 0.0:
                     le_p = abs(dpi / tau - rp[i, RP_PDOT_NODE]) * tau * tau / 6.0
                     err = max(err, le_p / ((atol + rtol * abs(wk[WK_P, i])) * STEP_PER_UNIT_TIME * tau))
+            # the velocity's local error tau^3 a'' / 12 reaches x as theta_v times it (see _v_horizon), held to
+            # the same (atol + rtol |x|) tau. Not in a stiff rod's graded layer: there a'' ~ a' / t_r is large
+            # but a' decays, so the velocity's errors add up to ~ tau^2 |delta a'| / 12, which x's criterion
+            # bounds already (with it the paper's two-rod model took 2.1 times the steps, for nothing)
+            layer = False
+            for i in range(R):
+                layer = layer or ri[i, RI_GR_ON] != 0
+            le_vx = 0.0
+            a2_fresh = -1.0 if layer else _v_error(n, tau, a1, t, a, t_ev, tol_t)
+            if not layer:
+                a2 = a2_fresh if a2_fresh >= 0.0 or a2_age >= V_KEEP else a2_last
+                if a2 >= 0.0:
+                    le_vx = theta_v * a2 * tau * tau * tau / 12.0
+                    err = max(err, le_vx / ((atol + rtol * max(abs(x[n]), abs(x1))) * STEP_PER_UNIT_TIME * tau))
             if err > 1.0 and tau > GRADE_FLOOR * h:
                 # rejected: nothing is committed; redo the step shorter
                 tau_next = _level_below(tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err)), h)
+                no_grow = True
                 sp[SP_REJECTED] += 1.0
                 continue
-            sp[SP_ERR_X] += le_x
+            sp[SP_ERR_X] += max(le_x, le_vx)
+            if a2_fresh >= 0.0:
+                a2_last = a2_fresh
+                a2_age = 0
+            else:
+                a2_age += 1
             grow = STEP_GROW if err <= (STEP_SAFETY / STEP_GROW) ** 2 else STEP_SAFETY / math.sqrt(err)
+            if no_grow:
+                # the step after a rejection does not grow (it would be rejected again)
+                grow = min(grow, 1.0)
+                no_grow = False
             # a step of the ladder (see _level), grown from at least GRADE_FLOOR h: a step cut at an event just
             # after its node can be far shorter (1e-19 was seen), and five times that, five times again, ... fell
             # below the time's rounding, a step of length 0 (a division by zero in the trial)
@@ -1301,6 +1385,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 rp[i, RP_Y] = wk[WK_Y, i]
                 rp[i, RP_GAPN] = wk[WK_OGAP, i]
         # -- events at the new node: contacts (by gap or at engage_time), then the located ones ----------
+        nev0 = nev
         changed = False
         for i in range(R):
             if ri[i, RI_ENGAGED] != 0:
@@ -1344,6 +1429,12 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
         if changed or stuck:
             q[n1] = q_now
             a[n1] = 0.0 if stuck else -(F + q_now)
+        if adaptive and (any_hit or changed or stuck or nev != nev0):
+            # an event at node n1 (a contact, a located event, a jump of a or a stop): the velocity's error
+            # estimate starts afresh after it, with the horizon of the rods now in contact
+            t_ev = t[n1]
+            a2_last = -1.0
+            theta_v = _v_horizon(rp, ri)
         any_contact = False
         for i in range(R):
             any_contact = any_contact or ri[i, RI_CONTACT] != 0
@@ -1408,6 +1499,12 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 reached = t[n1] >= rp[i, RP_GR_NEXT] - tol_t
             if reached:
                 rp[i, RP_GR_STEP] *= rp[i, RP_GR_RATIO]
+            if adaptive:
+                # ... and at least the graded step a fixed-step layer has at this time, first + (ratio - 1) (t - t0):
+                # steps shorter than the cap (held short by the tolerance) never reached it, so the layer never
+                # ended, and an unresolved rod kept its first-order L-stable steps (tau <= BE_MAX dt) for good
+                rp[i, RP_GR_STEP] = max(rp[i, RP_GR_STEP], (rp[i, RP_GR_RATIO] - 1.0) * (t[n1] - rp[i, RP_GR_NEXT]))
+            if reached or adaptive:
                 if rp[i, RP_GR_STEP] >= h:
                     ri[i, RI_GR_ON] = 0
                     rp[i, RP_UNRESOLVED] = 0.0
@@ -1440,6 +1537,7 @@ SIGNATURES = {
     "_apply_hits": "i8 i8 F1 F2 F2 I2 F3 F3 I2 F1 I1 I1 i8",
     "_stop": "i8 f8 f8 b1 b1 b1 F1 F2 F3 F2 I2 F1 I1 I1 i8",
     "_psi": "i8 f8 f8 f8 f8 f8 f8 f8 f8 f8 f8",
+    "_v_horizon": "F2 I2",
 }
 """The argument types run_pt2 calls its helpers with (``fraccrash._jit.signature`` codes), for compiling
 them ahead of it: a wrong entry only costs a second compilation (the test suite checks there is none)."""
@@ -1447,6 +1545,6 @@ CHILD_HELPERS = ["_illinois"]
 """Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
 _illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
 OWN_HELPERS = ["_zener1_step", "_level_row", "_history", "_init_uniform", "_init_level", "_engage", "_event_at_node",
-               "_apply_hits", "_stop", "_psi", "_commit_l_stable"]
+               "_apply_hits", "_stop", "_psi", "_commit_l_stable", "_v_horizon"]
 """Compiled first here: _trial's two callees, which the child then finds in the cache (it needs them only
 after starting up and typing part of _trial; if it gets there first it compiles them itself)."""

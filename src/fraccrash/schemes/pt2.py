@@ -66,8 +66,11 @@ when every rod has left the wall after the approach), discretised at second orde
 
 * **Error-controlled stepping** (``rtol``, ``atol``): the step is accepted when the trapezoidal mechanics'
   local error in x, tau^3 a' / 12 with a' = (a_{n+1} - a_n) / tau, is at most (atol + rtol |x|) tau (per
-  unit time, so that the global error is proportional to the tolerance), and a slipping slider's plastic set
-  its own local error tau^2 |dp'| / 6 (x is smooth while it slips); a rejected step is redone shorter,
+  unit time, so that the global error is proportional to the tolerance), the velocity's local error
+  tau^3 a'' / 12 times how long it stays in x (min(1, 1/omega), omega the block's natural frequency on the
+  rods in contact; a'' over equal steps, outside stiff rods' graded layers: _pt2_kernel._v_error) too, and a
+  slipping slider's plastic set its own local error tau^2 |dp'| / 6 (x is smooth while it slips); a rejected
+  step is redone shorter (and the next step does not grow),
   dt is the first and largest step, every step lies on the ladder dt 2^(-j/8) (each mode's update over a
   ladder step is computed once, and kept for later runs: LADDER_CACHE_SIZE), the events are nodes as with
   fixed steps and the graded steps after a stiff contact cap the step (docs/numerics.md, "Error-controlled
