@@ -109,7 +109,10 @@ from .base import RawTrajectory, Scheme, register_scheme
 
 MAX_EVENTS = 4096
 MEMORY_MODES = ("soe", "direct")
-ADAPTIVE_WINDOW = 1.0 / 1024.0
+ADAPTIVE_WINDOW = 2.0 ** -20
+"""Error-controlled runs fold history older than this times dt into the SOE modes (fixed steps: dt), so the
+directly summed window stays a step or two long when the steps are short (docs/numerics.md has the measured
+trade-off: more modes, 3-7 % per run, against 0.2 ms a step in a long window)."""
 LADDER_CACHE_SIZE = 8
 """Error-controlled runs keep the SOE array of this many (dt, rods' kernels) per thread between runs: its
 step-ladder rows (the modes' exact update over each level's step, filled as levels are used) are the same
