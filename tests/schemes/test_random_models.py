@@ -13,11 +13,13 @@ from references.scripts import reference_script
 
 import fraccrash as fc
 
-SEEDS = range(12)
-# Largest error constants over the seeds, measured (dt = 5e-4 and 2.5e-4), times 1.5:
-# pt2 x / dt^2 6.83, end time / dt^2 9.27; gl x / dt 0.351, end time / dt 4.17.
-PT2_X, PT2_END = 1.5 * 6.83, 1.5 * 9.27
-GL_X, GL_END = 1.5 * 0.351, 1.5 * 4.17
+SEEDS = range(24)
+# Largest error constants over the generator's seeds 0-149, measured (dt = 5e-4, 2.5e-4 and, for gl, 1.25e-4),
+# times 1.5: pt2 x / dt^2 11.68 (seed 62), end time / dt^2 27.36 (seed 85); gl x / dt 0.480 (seed 139), end
+# time / dt 4.18 (seed 11). The first bounds, measured on seeds 0-11 only (6.83 and 9.27 for pt2), failed on
+# seven of seeds 12-149 although pt2's order there is 1.96-2.00: the constants grow with the rods' stiffness.
+PT2_X, PT2_END = 1.5 * 11.68, 1.5 * 27.36
+GL_X, GL_END = 1.5 * 0.480, 1.5 * 4.18
 
 
 def draw(seed):
@@ -50,7 +52,7 @@ def test_random_alpha_one_model_meets_the_exact_solution(seed):
                                        engage_time=r.get("engage_time")) for i, r in enumerate(rods)),
                      friction=fc.Friction(mu=mu, active=mode))
     errs = {}
-    for scheme, steps in (("pt2", (5e-4, 2.5e-4)), ("gl", (5e-4, 2.5e-4))):
+    for scheme, steps in (("pt2", (5e-4, 2.5e-4)), ("gl", (5e-4, 2.5e-4, 1.25e-4))):
         e = []
         for dt in steps:
             r = fc.simulate(model, scheme=scheme, dt=dt, t_end=t_end)
@@ -68,5 +70,7 @@ def test_random_alpha_one_model_meets_the_exact_solution(seed):
     assert max(e / h**2 for e, h in zip(errs["pt2"], (5e-4, 2.5e-4))) < PT2_X, (seed, errs)
     # gl: first order means err <= C dt; its local order between two steps is not a clean 1 (the error
     # constant moves with where the approach end falls in a step: 0.14 ... 0.25 dt for seed 8)
-    assert max(e / h for e, h in zip(errs["gl"], (5e-4, 2.5e-4))) < GL_X, (seed, errs)
-    assert errs["gl"][1] < errs["gl"][0], (seed, errs)
+    assert max(e / h for e, h in zip(errs["gl"], (5e-4, 2.5e-4, 1.25e-4))) < GL_X, (seed, errs)
+    # ... so it falls over a fourfold step, not always over a twofold one (seeds 34 and 112: +22 % and +95 % from
+    # 5e-4 to 2.5e-4); over seeds 0-149 err(1.25e-4) / err(5e-4) <= 0.505
+    assert errs["gl"][2] < 0.6 * errs["gl"][0], (seed, errs)

@@ -10,8 +10,9 @@ gap or an engage_time, mu in [0, 10] and every friction mode. On every model:
   error cannot decide it: a capture decided by less than its error bound is reported, not hidden);
 * where every rod has alpha = 1 and tau_f > 0, x(t) and the event times of ``pt2`` at dt/16 agree with
   the independent hybrid reference (tests/references/hybrid_ode.py: solve_ivp with event functions) to
-  1e-7 in x and 2e-6 in the event times (second order with the constants of the fastest sampled rods:
-  a short approach against a stiff rod puts 1.1e-5 into the approach end at dt/4, 7.7e-7 at dt/16).
+  1e-7 in x and 5e-6 in the event times (second order with the constants of the fastest sampled rods:
+  a short approach against a stiff rod puts 1.1e-5 into the approach end at dt/4, 7.7e-7 at dt/16; the
+  stiffest rod of the generator's seeds 0-199, seed 68, 2.4e-6 into a separation at dt/16).
 """
 
 from __future__ import annotations
@@ -154,6 +155,9 @@ def test_classical_models_match_the_hybrid_reference(runs):
         theirs = [(e.kind, e.rod, e.t) for e in ref.events
                   if e.kind not in ("release", "reversal") and e.t <= t_stop + 1e-5]
         assert [k[:2] for k in ours] == [k[:2] for k in theirs], (seed, ours, theirs)
-        assert max(abs(p[2] - q[2]) for p, q in zip(ours, theirs)) < 2e-6, (seed, ours, theirs)
+        # second order with the constant of the stiffest sampled rods: seed 68 of this generator (eps tau_x = 373)
+        # puts 607 dt^2 into its separation (dt / 8 ... dt / 32), 2.4e-6 at dt / 16; over seeds 0-199 no other
+        # event is further off than 2e-6
+        assert max(abs(p[2] - q[2]) for p, q in zip(ours, theirs)) < 5e-6, (seed, ours, theirs)
         checked += 1
     assert checked >= 8
