@@ -108,6 +108,8 @@ def _slider_reference(eps, tau_x, fy, hard, t_max=5.0):
         sol = solve_ivp(lambda t, s: [s[1], -(fy + hard * s[2]), max(pdot(s), 0.0)], (t0, t_max), s0,
                         method="DOP853", rtol=1e-12, atol=1e-15, events=(end,), dense_output=True)
         segs.append(sol)
+        if not sol.t_events[0].size:
+            break   # still slipping at t_max (a weak slider that the block's deceleration fy never stops by then)
         t0, s0, mode = sol.t_events[0][0], sol.y_events[0][0], "locked"
 
     def x_of(t):
