@@ -8,6 +8,7 @@ are in docs/numerics.md.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -91,6 +92,28 @@ def test_velocity_error_estimate_does_not_storm(seed):
     r = fc.simulate(model, dt=1e-3, t_end=1.0, rtol=1e-9, atol=1e-9)
     assert r.invariants.ok, r.message
     assert r.stepping.accepted < 60_000 and r.stepping.rejected <= 0.01 * r.stepping.accepted, r.stepping
+
+
+def test_slider_slipping_through_an_unresolved_layer_keeps_the_tolerance():
+    """Seed 56 of the harsher generator, its rods 0 and 2: a slider slips (rod 0, a near-alpha = 1 Zener rod)
+    through the contact layer of a rod whose relaxation no step resolves (rod 2, alpha = 0.41, t_r ~ 2e-12).
+    That layer's L-stable steps (m constant, first order) are for steps <= BE_MAX dt; the slipping slider held
+    every step that short, so they lasted the whole layer and x drifted: 23 and 90 times the tolerance at
+    rtol = 1e-8 and 1e-9. Now the L-stable steps end when the layer's graded step passes BE_MAX dt, as with fixed
+    steps. Measured: 0.05, 0.24, 0.81 times the tolerance at 1e-7, 1e-8, 1e-9 (what remains is the layer's
+    first-order start, BE_MAX dt / (ratio - 1) long whatever the tolerance)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from test_harsh_randomized import harsh_model
+    m = harsh_model(56)
+    model = dataclasses.replace(m, rods=(m.rods[0], m.rods[2]))
+    dt = model.simulation.dt
+    coarse, fine = (fc.simulate(model, dt=dt / k, t_end=0.2) for k in (256, 512))
+    for tol in (1e-7, 1e-8, 1e-9):
+        r = fc.simulate(model, t_end=0.2, rtol=tol, atol=tol)
+        assert r.invariants.ok and r.script == fine.script, r.message
+        tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
+        err = np.max(np.abs(r.x[: tq.size] - (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0))
+        assert err <= 2.0 * tol, (tol, err / tol)
 
 
 def test_stepping_record_and_rejections():

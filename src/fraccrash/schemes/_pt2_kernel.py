@@ -1510,6 +1510,13 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     rp[i, RP_UNRESOLVED] = 0.0
                 elif not adaptive:
                     rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
+            if (adaptive and rp[i, RP_UNRESOLVED] != 0.0 and rp[i, RP_UNRESOLVED] != n1 + 1.0
+                    and rp[i, RP_GR_STEP] > BE_MAX * h):
+                # the layer's graded step has passed BE_MAX dt: its L-stable steps (m constant, first order) are
+                # over, as with fixed steps, however short the tolerance holds the steps (_l_stable_step reads
+                # the step, tau <= BE_MAX dt: a slider slipping through the layer kept every step that short and
+                # x drifted by 90 times the tolerance at rtol = 1e-9)
+                rp[i, RP_UNRESOLVED] = 0.0
         if adaptive and use_soe and tau_next != rp[0, RP_HU] and tau_next >= win:
             # error-controlled steps: the next steps are tau_next long; their uniform weights, once (a level's
             # SOE update from its rows)
