@@ -780,8 +780,8 @@ def _step_error(tau, xn, x1, an, a1, rtol, atol):
     an event at the step's start). ``err`` is le_x relative to STEP_PER_UNIT_TIME (atol + rtol |x|) tau: per
     unit time, so that the global error (the sum of the local ones) is proportional to the tolerance; err <= 1
     accepts the step, and since err ~ tau^2 the next step scales as err^(-1/2). The local error in v
-    (tau^3 a'' / 12) is not controlled: against a stiff rod it is large (a'' ~ (t - t_c)^(-1-alpha) after a
-    contact) but damped before it reaches x.
+    (tau^3 a'' / 12) is held to the same bound by run_pt2 after weighting it by how long it stays in x
+    (_v_horizon, _v_error): without it the achieved error grew with log(1/tol), to 7 times the tolerance.
     """
     le_x = abs(a1 - an) * tau * tau / 12.0
     return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
@@ -1115,10 +1115,11 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     events in ``ev_t``, ``ev_kind``, ``ev_rod``; ``sp`` (N_SP) what an error-controlled run did. Returns
     (last index, number of events, status).
 
-    With cfg[CF_RTOL] or cfg[CF_ATOL] > 0 the step is error-controlled (``_step_error``): h is the first and
-    the largest step, a step whose error exceeds the tolerance is redone shorter, and the step after an
-    event starts from at most STEP_GROW times the step that ended at it. Otherwise the steps are the nominal
-    grid k h plus the event and grading nodes.
+    With cfg[CF_RTOL] or cfg[CF_ATOL] > 0 the step is error-controlled (``_step_error`` for x, ``_v_error``
+    and ``_v_horizon`` for the velocity's share, a slipping slider's plastic set): h is the first and the
+    largest step, a step whose error exceeds the tolerance is redone shorter (and the next one does not grow),
+    and the step after an event starts from at most STEP_GROW times the step that ended at it. Otherwise the
+    steps are the nominal grid k h plus the event and grading nodes.
     """
     R = rp.shape[0]
     cap = nodes.shape[1]
