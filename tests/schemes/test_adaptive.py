@@ -99,9 +99,9 @@ def test_slider_slipping_through_an_unresolved_layer_keeps_the_tolerance():
     through the contact layer of a rod whose relaxation no step resolves (rod 2, alpha = 0.41, t_r ~ 2e-12).
     That layer's L-stable steps (m constant, first order) are for steps <= BE_MAX dt; the slipping slider held
     every step that short, so they lasted the whole layer and x drifted: 23 and 90 times the tolerance at
-    rtol = 1e-8 and 1e-9. Now the L-stable steps end when the layer's graded step passes BE_MAX dt, as with fixed
-    steps. Measured: 0.05, 0.24, 0.81 times the tolerance at 1e-7, 1e-8, 1e-9 (what remains is the layer's
-    first-order start, BE_MAX dt / (ratio - 1) long whatever the tolerance)."""
+    rtol = 1e-8 and 1e-9. Now the L-stable steps end when the layer's graded step passes BE_MAX_ADAPTIVE dt:
+    measured 0.00-0.01 times the tolerance at 1e-7 ... 1e-9 (ended at BE_MAX dt, as with fixed steps: 0.05,
+    0.24, 0.81, rising, as that first-order start does not shrink with the tolerance)."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from test_harsh_randomized import harsh_model
     m = harsh_model(56)
@@ -113,7 +113,7 @@ def test_slider_slipping_through_an_unresolved_layer_keeps_the_tolerance():
         assert r.invariants.ok and r.script == fine.script, r.message
         tq = r.t[r.t <= min(coarse.t[-1], fine.t[-1])]
         err = np.max(np.abs(r.x[: tq.size] - (4.0 * _x_at(fine, tq) - _x_at(coarse, tq)) / 3.0))
-        assert err <= 2.0 * tol, (tol, err / tol)
+        assert err <= 0.5 * tol, (tol, err / tol)
 
 
 def test_stepping_record_and_rejections():

@@ -56,6 +56,12 @@ KV_GRADE_T = 0.01
 """Length of the algebraically graded mesh t_k = t_c + T (k/M)^r after a fractional Kelvin-Voigt contact."""
 NOISE_FLOOR = 2.2e-10
 """Rounding (2.2e-16) over the force error allowed (1e-6), relative: sets an unresolved layer's first step."""
+BE_MAX_ADAPTIVE = 1e-6
+"""Error-controlled runs: an unresolved layer's L-stable steps end when its graded step passes this times dt.
+Their first-order error does not fall with the tolerance; ended at BE_MAX dt (as with fixed steps) a slider
+slipping through the layer was 0.05 / 0.24 / 0.81 times the tolerance off at rtol 1e-7 / 1e-8 / 1e-9
+(rising), at 1e-6 dt 0.00-0.01; over 450 randomized models the largest ratio stays 2.53 (seed 334 at 1e-9:
+0.42 -> 0.08), and 200 harsher ones keep every invariant."""
 RHO_EXP = 1e4
 """The finest graded step, relative to dt: a layer thinner than this is integrated inside one step."""
 
@@ -1512,11 +1518,11 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 elif not adaptive:
                     rp[i, RP_GR_NEXT] = t[n1] + rp[i, RP_GR_STEP]
             if (adaptive and rp[i, RP_UNRESOLVED] != 0.0 and rp[i, RP_UNRESOLVED] != n1 + 1.0
-                    and rp[i, RP_GR_STEP] > BE_MAX * h):
-                # the layer's graded step has passed BE_MAX dt: its L-stable steps (m constant, first order) are
-                # over, as with fixed steps, however short the tolerance holds the steps (_l_stable_step reads
-                # the step, tau <= BE_MAX dt: a slider slipping through the layer kept every step that short and
-                # x drifted by 90 times the tolerance at rtol = 1e-9)
+                    and rp[i, RP_GR_STEP] > BE_MAX_ADAPTIVE * h):
+                # the layer's graded step has passed BE_MAX_ADAPTIVE dt: its L-stable steps (m constant, first
+                # order) are over, however short the tolerance holds the steps (_l_stable_step reads the step,
+                # tau <= BE_MAX dt: a slider slipping through the layer kept every step that short and x drifted
+                # by 90 times the tolerance at rtol = 1e-9)
                 rp[i, RP_UNRESOLVED] = 0.0
         if adaptive and use_soe and tau_next != rp[0, RP_HU] and tau_next >= win:
             # error-controlled steps: the next steps are tau_next long; their uniform weights, once (a level's
