@@ -1,6 +1,6 @@
 """The tolerance-vs-error table of docs/numerics.md ("Error-controlled stepping"), printed as Markdown.
 
-Run from the repository root: ``python docs/scripts/adaptive_tolerance.py`` (about 3 minutes on one core);
+Run from the repository root: ``python docs/scripts/adaptive_tolerance.py`` (about 6 s on this machine);
 it also draws docs/figures/adaptive-tolerance.png (achieved error against the tolerance).
 For the paper's example models and the randomized models of tests/schemes/test_randomized.py (seeds
 below, t_end = 1), the max error in x over the nodes of a run with rtol = atol = tol (dt = 1e-3 the first
@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 from scipy.interpolate import CubicHermiteSpline
@@ -57,9 +58,13 @@ def main() -> None:
     fig = Figure(figsize=(6.4, 4.6), layout="constrained")
     ax = fig.add_subplot()
     tols = np.array(TOLS)
-    for name, errs in curves.items():
+    # the paper's models in the first colours, the randomized ones each in a colour of its own (tab20 after them)
+    colours = [matplotlib.colormaps["tab10"](k) for k in range(3)]
+    colours += [matplotlib.colormaps["tab20"](k) for k in range(6, 20)] + [matplotlib.colormaps["tab20b"](k)
+                                                                          for k in range(0, 20, 4)]
+    for k, (name, errs) in enumerate(curves.items()):
         style = "-o" if not name.startswith("randomized") else "--."
-        ax.loglog(tols, errs, style, lw=1.2 if style == "-o" else 0.8, ms=4, label=name)
+        ax.loglog(tols, errs, style, lw=1.2 if style == "-o" else 0.8, ms=4, label=name, color=colours[k])
     ax.loglog(tols, tols, "k-", lw=2, label="error = tolerance")
     ax.loglog(tols, 5 * tols, "k:", lw=1.5, label="5 x tolerance")
     ax.set_xlabel("rtol = atol")
