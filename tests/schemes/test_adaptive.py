@@ -456,10 +456,11 @@ def test_the_error_control_sees_a_slipping_slider():
     r = fc.simulate(model, rtol=1e-7)
     end_ref = [e.t for e in ref.events if e.kind is fc.EventKind.YIELD_END]
     end = [e.t for e in r.events if e.kind is fc.EventKind.YIELD_END]
-    assert len(end) == len(end_ref) == 1 and abs(end[0] - end_ref[0]) < 1e-5
+    # measured 1.3e-10 and 1.4e-8 (x); without the plastic set's term (the velocity's share alone) 1.1e-7 and 4.1e-7
+    assert len(end) == len(end_ref) == 1 and abs(end[0] - end_ref[0]) < 2e-9
     tq = np.linspace(0.0, min(r.t[-1], ref.t[-1]), 3000)
     t1, i1 = np.unique(r.t, return_index=True)
     t2, i2 = np.unique(ref.t, return_index=True)
     x_run = CubicHermiteSpline(t1, r.x[i1], r.v[i1])(tq)
     err = np.max(np.abs(x_run - CubicHermiteSpline(t2, ref.x[i2], ref.v[i2])(tq)))
-    assert err <= 5e-7   # measured 3.8e-9
+    assert err <= 5e-8   # measured 1.4e-8 (the reference's own error is near 1e-8: rtol 1e-8 gives 1.2e-8)
