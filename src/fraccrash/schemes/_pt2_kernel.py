@@ -779,18 +779,19 @@ little there (110 rejected steps at rtol = 1e-9 instead of 64) and the limit is 
 
 @njit(inline="always", refcount=False)
 def _step_error(tau, xn, x1, an, a1, rtol, atol):
-    """Error-controlled stepping: (err, le_x) for the tentative step of size tau from node n.
+    """Error-controlled stepping: (err, le_x, bound) for the tentative step of size tau from node n.
 
     The mechanics are the trapezoidal rule for (x, v); its local error in x is tau^3 a' / 12, with a' taken
     from the step itself, (a1 - an) / tau (an is the value right after node n, so the estimate never spans
-    an event at the step's start). ``err`` is le_x relative to STEP_PER_UNIT_TIME (atol + rtol |x|) tau: per
+    an event at the step's start). ``err`` is le_x relative to ``bound`` = STEP_PER_UNIT_TIME (atol + rtol |x|) tau: per
     unit time, so that the global error (the sum of the local ones) is proportional to the tolerance; err <= 1
     accepts the step, and since err ~ tau^2 the next step scales as err^(-1/2). The local error in v
     (tau^3 a'' / 12) is held to the same bound by run_pt2 after weighting it by how long it stays in x
     (_v_horizon, _v_error): without it the achieved error grew with log(1/tol), to 7 times the tolerance.
     """
     le_x = abs(a1 - an) * tau * tau / 12.0
-    return le_x / ((atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau), le_x
+    bound = (atol + rtol * max(abs(xn), abs(x1))) * STEP_PER_UNIT_TIME * tau
+    return le_x / bound, le_x, bound
 
 
 @njit(helper=True, refcount=False)
@@ -1302,7 +1303,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             target = t[n] + tau
             x1, v1, a1 = _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so)
         if adaptive:
-            err, le_x = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
+            err, le_x, x_bound = _step_error(tau, x[n], x1, a[n], a1, rtol, atol)
             for i in range(R):
                 # a slider slipping through this step and the last: its plastic set's local error, like x's
                 # from the change of its rate over the step (p' at the node, second order, to the step's mean
@@ -1326,7 +1327,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                 a2 = a2_fresh if a2_fresh >= 0.0 or a2_age >= V_KEEP else a2_last
                 if a2 >= 0.0:
                     le_vx = theta_v * a2 * tau * tau * tau / 12.0
-                    err = max(err, le_vx / ((atol + rtol * max(abs(x[n]), abs(x1))) * STEP_PER_UNIT_TIME * tau))
+                    err = max(err, le_vx / x_bound)
             if err > 1.0 and tau > GRADE_FLOOR * h:
                 # rejected: nothing is committed; redo the step shorter
                 tau_next = _level_below(tau * max(STEP_SHRINK, STEP_SAFETY / math.sqrt(err)), h)
