@@ -21,6 +21,7 @@ from fraccrash.errors import InputError
 from fraccrash.modelfile import load_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_harsh_randomized import harsh_model  # noqa: E402
 from test_randomized import N_MODELS, random_model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -102,8 +103,6 @@ def test_slider_slipping_through_an_unresolved_layer_keeps_the_tolerance():
     rtol = 1e-8 and 1e-9. Now the L-stable steps end when the layer's graded step passes BE_MAX_ADAPTIVE dt:
     measured 0.00-0.01 times the tolerance at 1e-7 ... 1e-9 (ended at BE_MAX dt, as with fixed steps: 0.05,
     0.24, 0.81, rising, as that first-order start does not shrink with the tolerance)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from test_harsh_randomized import harsh_model
     m = harsh_model(56)
     model = dataclasses.replace(m, rods=(m.rods[0], m.rods[2]))
     dt = model.simulation.dt
@@ -401,28 +400,12 @@ def test_ladder_rows_kept_between_runs_change_no_bit():
     assert np.array_equal(first.forces["short"], again.forces["short"])
 
 
-def _sweep_model_107():
-    """Seed 107 of tests/schemes/test_harsh_randomized.py (five rods: fractional Kelvin-Voigt rods with alpha
-    0.04-0.05, one with a slider), written out."""
-    from fraccrash.model import Friction, Model, Rod, Simulation
-
-    rods = (Rod("r0", 0.043968457542483214, 309.53088323891313, 0.0, 0.016371988265431354, gap=0.0),
-            Rod("r1", 0.05015539501942701, 329.8630085483201, 0.0, 14.98629804743989, gap=0.1143854502159713,
-                yield_force=53.77312413667837, hardening=0.7561032324298843),
-            Rod("r2", 0.9999999987168884, 0.9921403788189035, 0.0, 321.39180523293464, gap=0.1621087979617146),
-            Rod("r3", 0.9994122888020844, 707.5460926691003, 0.2608855797641753, 0.07037137300417134,
-                engage_time=0.44518488623382824),
-            Rod("r4", 0.22685330538316598, 110.57721117805801, 0.0010401610396939813, 13.742789946709559,
-                engage_time=0.14488850077207538))
-    return Model(rods=rods, friction=Friction(mu=0.0, active="after-approach"),
-                 simulation=Simulation(t_end=2.3099818870087185, dt=0.002))
-
-
 def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
-    """At rtol = 1e-7 an event of _sweep_model_107 was located 1.5e-19 after a node, the next steps were proposed
+    """Seed 107 of the harsher generator (five rods: fractional Kelvin-Voigt rods with alpha 0.04-0.05, one with
+    a slider). At rtol = 1e-7 an event of it was located 1.5e-19 after a node, the next steps were proposed
     from that length (five times it, five times again, ...) and fell below the time's rounding: a step of length
     0, and the kernel raised ZeroDivisionError. The proposal now grows from at least GRADE_FLOOR dt."""
-    r = fc.simulate(_sweep_model_107(), rtol=1e-7)
+    r = fc.simulate(harsh_model(107), rtol=1e-7)
     assert r.status in (fc.Status.SEPARATION, fc.Status.CAPTURE, fc.Status.T_END)
     steps = np.diff(r.t)
     assert np.all(steps >= 0.0) and r.t[-1] > 0.3
@@ -436,7 +419,7 @@ def test_an_event_just_after_a_node_happens_at_the_node():
     run no longer meets such an event; tests/schemes/test_codes.py builds one). The end of the impact against
     fixed steps of dt / 16 (0.3170630), whose own error is below 1e-6 there. (Coarser tolerances locate the
     slider's yield end less well: 1.3e-5 early at rtol = 1e-6, 2.4e-4 early at 1e-5.)"""
-    model = _sweep_model_107()
+    model = harsh_model(107)
     ref = fc.simulate(model, dt=1.25e-4)
     for rtol in (1e-7, 1e-8):
         r = fc.simulate(model, rtol=rtol)
@@ -449,9 +432,10 @@ def test_an_event_just_after_a_node_happens_at_the_node():
 
 def test_the_error_control_sees_a_slipping_slider():
     """While a slider slips, x is smooth (the rod's force is pinned at its yield force), so a control of x alone
-    never shortened a step for the slip: on _sweep_model_107 at rtol = 1e-7 the yield end came 1.4e-4 late and x
-    was 5.4e-6 off. The plastic set's local error now counts too. Against fixed steps of dt / 64."""
-    model = _sweep_model_107()
+    never shortened a step for the slip: on seed 107 of the harsher generator at rtol = 1e-7 the yield end came
+    1.4e-4 late and x was 5.4e-6 off. The plastic set's local error now counts too. Against fixed steps of
+    dt / 64."""
+    model = harsh_model(107)
     ref = fc.simulate(model, dt=model.simulation.dt / 64)
     r = fc.simulate(model, rtol=1e-7)
     end_ref = [e.t for e in ref.events if e.kind is fc.EventKind.YIELD_END]
