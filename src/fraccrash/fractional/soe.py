@@ -204,6 +204,19 @@ def soe_kernel(alpha: float, delta: float, T: float, tol: float = 1e-12) -> SOE:
 # -- numerics shared with the stepping kernel (compiled) -------------------------------------------------
 
 
+EXP_ZERO = 745.2
+"""exp(-z) rounds to 0.0 for every z > 745.1332 (below the smallest subnormal): :func:`decay` returns 0.0 there
+without calling exp. A fast mode's exp(-lambda tau) underflows at almost every off-ladder step (the fastest
+lambda are ~1e6 / tau), and glibc's exp takes its slow error path on underflow (errno, the SVID handler):
+7 % of a run's samples under perf before this guard. Bit for bit the same values."""
+
+
+@njit(inline="always")
+def decay(z: float) -> float:
+    """exp(-z), z >= 0, without the underflow path (:data:`EXP_ZERO`)."""
+    return 0.0 if z > EXP_ZERO else math.exp(-z)
+
+
 @njit
 def phi_coeffs(z: float) -> tuple[float, float]:
     """(phi0, phi1): int_0^1 exp(-z (1 - r)) (1 - r, r) dr, the exact update for a linear interpolant."""
@@ -217,7 +230,7 @@ def phi_coeffs(z: float) -> tuple[float, float]:
             p1 += term
             term *= -z / (k + 3)
         return p0, p1
-    e = math.exp(-z)
+    e = decay(z)
     p1 = (z - 1.0 + e) / (z * z)
     p0 = (1.0 - e) / z - p1
     return p0, p1
@@ -229,7 +242,7 @@ def soe_merge(U: np.ndarray, lam: np.ndarray, K: int, dt: float, g0: float, g1: 
     for l in range(K):
         z = lam[l] * dt
         p0, p1 = phi_coeffs(z)
-        U[l] = math.exp(-z) * U[l] + dt * (p0 * g0 + p1 * g1)
+        U[l] = decay(z) * U[l] + dt * (p0 * g0 + p1 * g1)
 
 
 @njit
@@ -237,7 +250,7 @@ def soe_eval(U: np.ndarray, lam: np.ndarray, w: np.ndarray, K: int, lag: float) 
     """sum_l w_l exp(-lambda_l lag) U_l: the SOE history seen ``lag`` after the modes' time."""
     acc = 0.0
     for l in range(K):
-        acc += w[l] * math.exp(-lam[l] * lag) * U[l]
+        acc += w[l] * decay(lam[l] * lag) * U[l]
     return acc
 
 

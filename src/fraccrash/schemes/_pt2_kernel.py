@@ -38,7 +38,7 @@ from ._codes import (EV_APPROACH_END, EV_CAPTURE, EV_CONTACT, EV_IMPACT_END, EV_
                      ST_T_END)
 from ._codes import phase_code
 from ._codes import record_event as _record
-from ..fractional.soe import phi_coeffs
+from ..fractional.soe import decay, phi_coeffs
 
 
 ST_NODE_OVERFLOW = 4
@@ -244,7 +244,7 @@ def _level_row(i, j, h, ri, soe):
         for l in range(ri[i, RI_K]):
             z = soe[SOE_LAM, i, l] * L
             p0, p1 = phi_coeffs(z)
-            soe[row + LV_E, i, l] = math.exp(-z)
+            soe[row + LV_E, i, l] = decay(z)
             soe[row + LV_P0, i, l] = L * p0
             soe[row + LV_P1, i, l] = L * p1
     return row
@@ -352,7 +352,7 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
         else:
             lag = tnew - t[p]
             for l in range(K):
-                acc += soe[SOE_W, i, l] * math.exp(-soe[SOE_LAM, i, l] * lag) * soe[SOE_U, i, l]
+                acc += soe[SOE_W, i, l] * decay(soe[SOE_LAM, i, l] * lag) * soe[SOE_U, i, l]
     for j in range(p, n):
         wl, wr = pt_weights(ka, rga, tnew - t[j], tnew - t[j + 1])
         acc += wl * mR[i, j] + wr * mL[i, j + 1]
@@ -413,7 +413,7 @@ def _zener1_step(tau, tx, tf, ep, y0, yd0, f0, in_contact):
     rho = tau / tf
     if not in_contact or rho <= RHO_TRAP:
         return At, Bt
-    e = math.exp(-rho)
+    e = decay(rho)
     m0, m1, m2 = _relax_moments(rho)
     Ae = ep * (m2 + 2.0 * tx * m1 / tau)
     Be = e * f0 + ep * (y0 * (m0 - m2 - 2.0 * tx * m1 / tau) + yd0 * (tau * (m1 - m2) + tx * (m0 - 2.0 * m1)))
@@ -875,10 +875,10 @@ def _init_uniform(h, rp, ri, soe):
         for l in range(ri[i, RI_K]):
             z = soe[SOE_LAM, i, l] * h
             p0, p1 = phi_coeffs(z)
-            soe[SOE_E, i, l] = math.exp(-z)
+            soe[SOE_E, i, l] = decay(z)
             soe[SOE_P0, i, l] = h * p0
             soe[SOE_P1, i, l] = h * p1
-            soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * math.exp(-2.0 * z)
+            soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * decay(2.0 * z)
 
 
 @njit(helper=True, refcount=False)
@@ -1487,7 +1487,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                         for l in range(ri[i, RI_K]):
                             z = lam[i, l] * dtp
                             p0, p1 = phi_coeffs(z)
-                            U[i, l] = math.exp(-z) * U[i, l] + dtp * (p0 * g0 + p1 * g1)
+                            U[i, l] = decay(z) * U[i, l] + dtp * (p0 * g0 + p1 * g1)
                     ri[i, RI_PIDX] = p + 1
         # -- graded steps after a contact: move each rod's graded mesh past node n1 ----------------------
         for i in range(R):
