@@ -6,7 +6,7 @@ from .errors import InputError
 from .events import classify
 from .model import Model, check_settings, check_tolerances
 from .result import SimulationResult, Stepping, phase_labels
-from .schemes import Scheme, check_slider_support, check_tolerance_support, get_scheme
+from .schemes import RawTrajectory, Scheme, check_slider_support, check_tolerance_support, get_scheme
 
 
 def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
@@ -41,6 +41,16 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
     SimulationResult
         The immutable result: trajectory, forces, events, script, status.
     """
+    method, raw, run_dt, tols = run_checked(model, scheme=scheme, dt=dt, t_end=t_end, rtol=rtol, atol=atol)
+    return make_result(model, method, raw, run_dt, tols)
+
+
+def run_checked(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None, dt: float | None = None,
+                t_end: float | None = None, rtol: float | None = None,
+                atol: float | None = None) -> tuple[Scheme, RawTrajectory, float, tuple[float, float] | None]:
+    """:func:`simulate`'s checks and run, without the result: (scheme, its raw trajectory, dt, (rtol, atol) or
+    None). For inner loops that read a few arrays of each run (a fit's residual); the arguments are
+    :func:`simulate`'s and are checked the same way."""
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
     sim = model.simulation
@@ -61,6 +71,12 @@ def simulate(model: Model, *, scheme: str | Scheme | type[Scheme] | None = None,
         raw = method.integrate(model, run_dt, run_t_end)
     else:
         raw = method.integrate(model, run_dt, run_t_end, rtol=tols[0], atol=tols[1])
+    return method, raw, run_dt, tols
+
+
+def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
+                tols: tuple[float, float] | None) -> SimulationResult:
+    """The :class:`SimulationResult` of a run of :func:`run_checked`."""
     steps = raw.t[1:] - raw.t[:-1]
     stepping = Stepping(accepted=int(steps.size), rejected=raw.rejected,
                         min_step=float(steps.min()) if steps.size else 0.0,

@@ -10,11 +10,11 @@ import numpy as np
 
 from ..data import QUANTITIES, Dataset
 from ..errors import InputError
-from ..events import EventKind, Script
+from ..events import EventKind, Script, classify
 from ..model import Model
 from ..result import SimulationResult
-from ..schemes import Scheme
-from ..simulate import simulate
+from ..schemes import RawTrajectory, Scheme
+from ..simulate import make_result, run_checked
 
 FIT_SCHEME = "pt2"
 """The fits' default scheme: the library's most accurate, second order with every event a grid node, so
@@ -69,13 +69,28 @@ def model_series(model: Model, t: np.ndarray, quantity: str = "displacement", *,
     result : SimulationResult
         The simulation behind it.
     """
-    t = np.asarray(t, dtype=float)
-    h = model.simulation.dt if dt is None else dt
-    res = simulate(model, scheme=scheme, dt=h, t_end=_t_end(model, t, h))
-    approach_ended = res.event_time(EventKind.APPROACH_END) is not None
+    values, run = _series(model, t, quantity, scheme, dt)
+    return values, make_result(model, *run)
+
+
+def _series(model: Model, t: np.ndarray, quantity: str, scheme: str | Scheme | None,
+            dt: float | None) -> tuple[np.ndarray, tuple[Scheme, RawTrajectory, float, tuple[float, float] | None]]:
+    """:func:`model_series`'s values and the run behind them, without building its result (a fit's residual
+    reads only the values: the result's construction was 8 % of ``fraccrash reproduce``)."""
     if quantity not in QUANTITIES:
         raise InputError("quantity", f"must be one of {', '.join(QUANTITIES)}, got {quantity!r}")
-    return _extend(model, t, res.t, res.x, res.a, res.script, approach_ended, quantity), res
+    t = np.asarray(t, dtype=float)
+    h = model.simulation.dt if dt is None else dt
+    method, raw, h, tols = run_checked(model, scheme=scheme, dt=h, t_end=_t_end(model, t, h))
+    script = classify(raw.events, tuple(r.name for r in model.rods))
+    approach_ended = any(e.kind is EventKind.APPROACH_END for e in raw.events)
+    return _extend(model, t, raw.t, raw.x, raw.a, script, approach_ended, quantity), (method, raw, h, tols)
+
+
+def series_values(model: Model, t: np.ndarray, quantity: str = "displacement", *,
+                  scheme: str | Scheme | None = FIT_SCHEME, dt: float | None = None) -> np.ndarray:
+    """:func:`model_series`'s values alone (the fits' inner loop)."""
+    return _series(model, t, quantity, scheme, dt)[0]
 
 
 def _t_end(model: Model, t: np.ndarray, h: float) -> float:

@@ -16,7 +16,7 @@ from ..model import Model
 from ..progress import Progress, ProgressCallback
 from ..rheology import check_finite
 from ..schemes import Scheme, get_scheme
-from .evaluation import FIT_SCHEME, model_series
+from .evaluation import FIT_SCHEME, series_values
 from .result import FitResult, information_criteria
 from .space import _Space
 from .uncertainty import _bound_warnings, _covariance, _jacobian, _profile
@@ -106,7 +106,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
         values = space.values(theta)
         m = model.with_values(values)
         if not engage:
-            return model_series(m, data.t, data.quantity, scheme=method, dt=step)[0] - data.values
+            return series_values(m, data.t, data.quantity, scheme=method, dt=step) - data.values
         return _blend_engagement(m, values, engage, data.t, method, step, data.quantity) - data.values
 
     def coarse(theta: np.ndarray) -> np.ndarray:
@@ -246,5 +246,5 @@ def _blend_engagement(model: Model, values: Mapping[str, float], engage: list[st
         corners = nxt
     x = np.zeros_like(t, dtype=float)
     for weight, fixed in corners:
-        x += weight * model_series(model.with_values(fixed), t, quantity, scheme=scheme, dt=h)[0]
+        x += weight * series_values(model.with_values(fixed), t, quantity, scheme=scheme, dt=h)
     return x
