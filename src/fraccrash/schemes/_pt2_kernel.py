@@ -133,7 +133,10 @@ RI_AG_K = 7         # its node counter k and node count M
 RI_AG_M = 8
 RI_HAS_SL = 9       # 1: the rod has a slider
 RI_KV_FRAC = 10     # 1: fractional Kelvin-Voigt rod (alpha < 1, tau_f = 0)
-N_RI = 11
+RI_K_UNI = 11       # modes 0 .. RI_K_UNI - 1 hold every SOE_EW2 != 0 (the uniform path sums only those, _history)
+RI_K_E = 12         # modes 0 .. RI_K_E - 1 hold every SOE_E != 0 (the uniform fold updates only those, run_pt2)
+RI_LAZY = 13        # p + 1: modes RI_K_E .. are left at their fold over [t_p, t_p+1] (0: none is, see _materialize)
+N_RI = 14
 # wk[:, i]: rod i's values in the tentative step (_trial)
 WK_A = 0            # f = A y + B over the step
 WK_B = 1
@@ -213,6 +216,10 @@ def _level(L, h):
     if j < 0 or j >= N_LEVELS or abs(_level_len(j, h) - L) > 1e-10 * L:
         return -1
     return j
+
+
+LEVEL_LATER = -2
+"""_history's level arguments when they are to be looked up there, off its uniform path (error-controlled runs)."""
 
 
 @njit(inline="always", refcount=False)
@@ -320,7 +327,8 @@ def _commit_l_stable(i, n, tau, h, m1, t, rp, mem):
 @njit(helper=True, refcount=False)
 def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
     """(H, c0): the known part of I^ka m at tnew and the weight of the new node, rod i. ``ja``, ``jb``: the
-    ladder levels of the step and of the one before it (-1: none, or fixed steps; see _level)."""
+    ladder levels of the step and of the one before it (-1: none, or fixed steps; LEVEL_LATER: looked up here;
+    see _level)."""
     if rp[i, RP_NOMEM] != 0.0:
         return 0.0, 1.0
     mL = mem[MEM_L]
@@ -337,12 +345,18 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
         ew2 = soe[SOE_EW2, i]
         U = soe[SOE_U, i]
         acc = 0.0
-        for l in range(K):
+        # the modes past RI_K_UNI have ew2 = 0 exactly (decayed over two steps below the smallest double: a
+        # quarter to a third of them with error-controlled steps, whose SOE reaches down to ADAPTIVE_WINDOW dt)
+        for l in range(ri[i, RI_K_UNI]):
             acc += ew2[l] * U[l]
         acc += rp[i, RP_W2L] * mR[i, n - 1] + rp[i, RP_W2R] * mL[i, n] + rp[i, RP_W1L] * mR[i, n]
         return acc, rp[i, RP_W1R]
     acc = 0.0
+    if ja == LEVEL_LATER:
+        ja = _level(tau, h)
+        jb = _level(t[n] - t[n - 1], h)
     if use_soe and p > st:
+        _materialize(i, mem, ri, soe)
         if ja >= 0 and jb >= 0 and p == n - 1:
             # error-controlled: the modes (at t_p) decay over two ladder steps, from their cached updates
             ra = _level_row(i, ja, h, ri, soe) + LV_E
@@ -456,12 +470,10 @@ def _trial(tau, n, h, q_now, stuck, use_soe, nodes, rp, ri, soe, mem, wk, so):
     bp = wk[WK_BP]
     by = wk[WK_BY]
     tnew = t[n] + tau
-    ja = -1
-    jb = -1
-    if soe.shape[0] > N_SOE and n > 0:
-        # error-controlled: the ladder levels of this step and the last (see _history)
-        ja = _level(tau, h)
-        jb = _level(t[n] - t[n - 1], h)
+    # error-controlled: the ladder levels of this step and the last, looked up by _history off the uniform
+    # path only (LEVEL_LATER); two log2 per trial were 6 % of an error-controlled run's samples
+    ja = LEVEL_LATER if soe.shape[0] > N_SOE and n > 0 else -1
+    jb = ja
     for i in range(R):
         if ri[i, RI_ENGAGED] == 0:
             continue
@@ -865,6 +877,25 @@ def _uniform_pt_weights(i, h, rp):
 
 
 @njit(helper=True, refcount=False)
+def _materialize(i, mem, ri, soe):
+    """Rod i's modes RI_K_E .. that the uniform fold left out (RI_LAZY), brought up to date.
+
+    Over a uniform step their exp(-lambda h_u) is 0 exactly, so the fold's value is h P0 g0 + h P1 g1 of the
+    last folded interval alone, whatever came before: the fold skips them (a quarter to a third of the modes
+    with error-controlled steps, whose SOE reaches down to ADAPTIVE_WINDOW dt), and this computes that value,
+    with the same arithmetic, before anything reads them with a nonzero weight (a fold or a history evaluation
+    off the uniform path) or changes the uniform step's SOE_E .. SOE_P1 (_init_uniform, _init_level)."""
+    p = ri[i, RI_LAZY] - 1
+    if p < 0:
+        return
+    g0 = mem[MEM_R, i, p]
+    g1 = mem[MEM_L, i, p + 1]
+    for l in range(ri[i, RI_K_E], ri[i, RI_K]):
+        soe[SOE_U, i, l] = soe[SOE_E, i, l] * soe[SOE_U, i, l] + soe[SOE_P0, i, l] * g0 + soe[SOE_P1, i, l] * g1
+    ri[i, RI_LAZY] = 0
+
+
+@njit(helper=True, refcount=False)
 def _init_uniform(h, rp, ri, soe):
     """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
     of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
@@ -872,6 +903,8 @@ def _init_uniform(h, rp, ri, soe):
     for i in range(rp.shape[0]):
         if not _uniform_pt_weights(i, h, rp):
             continue
+        k_uni = 0
+        k_e = 0
         for l in range(ri[i, RI_K]):
             z = soe[SOE_LAM, i, l] * h
             p0, p1 = phi_coeffs(z)
@@ -879,6 +912,12 @@ def _init_uniform(h, rp, ri, soe):
             soe[SOE_P0, i, l] = h * p0
             soe[SOE_P1, i, l] = h * p1
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * decay(2.0 * z)
+            if soe[SOE_EW2, i, l] != 0.0:
+                k_uni = l + 1
+            if soe[SOE_E, i, l] != 0.0:
+                k_e = l + 1
+        ri[i, RI_K_UNI] = k_uni
+        ri[i, RI_K_E] = k_e
 
 
 @njit(helper=True, refcount=False)
@@ -889,12 +928,20 @@ def _init_level(j, h, rp, ri, soe):
         if not _uniform_pt_weights(i, L, rp):
             continue
         row = _level_row(i, j, h, ri, soe)
+        k_uni = 0
+        k_e = 0
         for l in range(ri[i, RI_K]):
             e = soe[row + LV_E, i, l]
             soe[SOE_E, i, l] = e
             soe[SOE_P0, i, l] = soe[row + LV_P0, i, l]
             soe[SOE_P1, i, l] = soe[row + LV_P1, i, l]
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * e * e
+            if soe[SOE_EW2, i, l] != 0.0:
+                k_uni = l + 1
+            if e != 0.0:
+                k_e = l + 1
+        ri[i, RI_K_UNI] = k_uni
+        ri[i, RI_K_E] = k_e
 
 
 @njit(helper=True, refcount=False)
@@ -917,6 +964,7 @@ def _engage(i, n, cfg, nodes, rp, ri, soe, mem, rout, ev_t, ev_kind, ev_rod, nev
     mem[MEM_R, i, n] = v if rp[i, RP_KIND] == KIND_KV else 0.0
     for l in range(ri[i, RI_K]):
         soe[SOE_U, i, l] = 0.0
+    ri[i, RI_LAZY] = 0
     f = 0.0
     slips = False
     if rp[i, RP_NOMEM] != 0.0 and rp[i, RP_KIND] == KIND_KV:
@@ -1475,15 +1523,20 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
                     if levels and not uniform:
                         jd = _level(dtp, h)   # a ladder step other than the current one
                     if uniform:
-                        for l in range(ri[i, RI_K]):
+                        # the modes past RI_K_E wait (_materialize): their value is this interval's alone
+                        for l in range(ri[i, RI_K_E]):
                             U[i, l] = uni_E[i, l] * U[i, l] + uni_P0[i, l] * g0 + uni_P1[i, l] * g1
+                        if ri[i, RI_K_E] < ri[i, RI_K]:
+                            ri[i, RI_LAZY] = p + 1
                     elif jd >= 0:
+                        _materialize(i, mem, ri, soe)
                         # its update from the level's rows
                         row = _level_row(i, jd, h, ri, soe)
                         for l in range(ri[i, RI_K]):
                             U[i, l] = (soe[row + LV_E, i, l] * U[i, l] + soe[row + LV_P0, i, l] * g0
                                        + soe[row + LV_P1, i, l] * g1)
                     else:
+                        _materialize(i, mem, ri, soe)
                         for l in range(ri[i, RI_K]):
                             z = lam[i, l] * dtp
                             p0, p1 = phi_coeffs(z)
@@ -1529,6 +1582,8 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             # error-controlled steps: the next steps are tau_next long; their uniform weights, once (a level's
             # SOE update from its rows)
             jn = _level(tau_next, h) if levels else -1
+            for i in range(R):
+                _materialize(i, mem, ri, soe)   # before the uniform step's SOE_E .. SOE_P1 change
             if jn >= 0:
                 _init_level(jn, h, rp, ri, soe)
             else:
@@ -1553,13 +1608,14 @@ SIGNATURES = {
     "_stop": "i8 f8 f8 b1 b1 b1 F1 F2 F3 F2 I2 F1 I1 I1 i8",
     "_psi": "i8 f8 f8 f8 f8 f8 f8 f8 f8 f8 f8",
     "_v_horizon": "F2 I2",
+    "_materialize": "i8 F3 I2 F3",
 }
 """The argument types run_pt2 calls its helpers with (``fraccrash._jit.signature`` codes), for compiling
 them ahead of it: a wrong entry only costs a second compilation (the test suite checks there is none)."""
 CHILD_HELPERS = ["_illinois"]
 """Compiled by a child process the first time (about half the helpers' compilation, with _trial inside
 _illinois); the others (``OWN_HELPERS``) meanwhile in the calling process."""
-OWN_HELPERS = ["_zener1_step", "_level_row", "_history", "_init_uniform", "_init_level", "_engage", "_event_at_node",
-               "_apply_hits", "_stop", "_psi", "_commit_l_stable", "_v_horizon"]
+OWN_HELPERS = ["_materialize", "_zener1_step", "_level_row", "_history", "_init_uniform", "_init_level", "_engage",
+               "_event_at_node", "_apply_hits", "_stop", "_psi", "_commit_l_stable", "_v_horizon"]
 """Compiled first here: _trial's two callees, which the child then finds in the cache (it needs them only
 after starting up and typing part of _trial; if it gets there first it compiles them itself)."""
