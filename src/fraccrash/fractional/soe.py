@@ -204,11 +204,15 @@ def soe_kernel(alpha: float, delta: float, T: float, tol: float = 1e-12) -> SOE:
 # -- numerics shared with the stepping kernel (compiled) -------------------------------------------------
 
 
-EXP_ZERO = 745.2
-"""exp(-z) rounds to 0.0 for every z > 745.1332 (below the smallest subnormal): :func:`decay` returns 0.0 there
-without calling exp. A fast mode's exp(-lambda tau) underflows at almost every off-ladder step (the fastest
-lambda are ~1e6 / tau), and glibc's exp takes its slow error path on underflow (errno, the SVID handler):
-7 % of a run's samples under perf before this guard. Bit for bit the same values."""
+EXP_ZERO = 100.0
+""":func:`decay` returns exp(-z) as 0.0 for z > EXP_ZERO: a mode decayed that far (e^-100 ~ 3.7e-44) is 27
+orders of magnitude below what a double resolves in the sums it enters (2^-53 ~ 1.1e-16), so it changes no
+bit of them, and the kernel then skips it (RI_K_UNI, RI_K_E in ``schemes._pt2_kernel``). Before: the fast
+modes' exp(-lambda tau) underflowed at nearly every off-ladder step, taking glibc's slow error path (errno,
+the SVID handler: 7 % of a run's samples under perf), and the ones between e^-708 and e^-372 made
+subnormal products (w e^2, e U), each ~100 cycles: an error-controlled run's uniform steps cost 1.4 times
+a fixed-step run's. The runs compared bit for bit with the exact exp (the examples, 80 random models, fixed
+and error-controlled steps: see the commit)."""
 
 
 @njit(inline="always")
