@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from scipy.optimize import curve_fit
 
-from fraccrash import Friction, Model, Rod, Simulation, dump_model, load_model
+from fraccrash import Friction, Model, Rod, Simulation, dump_model, load_model, simulate
 from fraccrash.cli import main
 from fraccrash.data import Dataset, paper_data, paper_file
 from fraccrash.errors import InputError
-from fraccrash.fit import evaluate, fit, model_displacement
+from fraccrash.fit import evaluate, fit, model_displacement, model_series, series_values
 from fraccrash.fit.search import _blend_engagement
 from fraccrash.paper import one_rod_model, two_rod_model
 from references.hybrid_ode import one_rod_expm, reference_solution
@@ -251,3 +251,21 @@ def test_inert_free_names_are_errors_in_the_library_too():
         fit(no_friction, paper_data("table2"), ["friction.mu"])
     with pytest.raises(InputError, match="short.gap has no effect: rod 'short' is engaged by engage_time"):
         fit(m, paper_data("table2"), ["short.gap"])
+
+
+@pytest.mark.parametrize("quantity", ["displacement", "velocity", "acceleration"])
+def test_series_values_are_model_series_values_and_its_result_is_simulates(quantity):
+    # the fits' residual (series_values) skips the SimulationResult; model_series builds it from the same run:
+    # both must give what simulate gives, on a fixed-step run and on one whose model file asks for a tolerance
+    t = np.linspace(0.0, 0.4, 80)   # beyond the impact's end: the continuation
+    for model in (two_rod_model(False), dataclasses.replace(
+            two_rod_model(False), simulation=dataclasses.replace(two_rod_model(False).simulation, rtol=1e-6, atol=1e-6))):
+        values, res = model_series(model, t, quantity, dt=2e-4)
+        np.testing.assert_array_equal(series_values(model, t, quantity, dt=2e-4), values)
+        ref = simulate(model, dt=2e-4, t_end=float(t.max()) + 4e-4)
+        for name in ("t", "x", "v", "a", "friction", "phase"):
+            np.testing.assert_array_equal(getattr(res, name), getattr(ref, name))
+        assert res.events == ref.events and res.script is ref.script and res.stepping == ref.stepping
+        assert res.stepping.rtol == model.simulation.rtol
+    with pytest.raises(InputError, match="quantity"):
+        series_values(two_rod_model(False), t, "jerk")

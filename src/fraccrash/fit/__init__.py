@@ -52,10 +52,11 @@ AIC = n ln(SSE / n) + 2 k and BIC = n ln(SSE / n) + k ln n (Gaussian errors of u
 additive constants dropped; k = number of free parameters), AICc = AIC + 2 k (k + 1) / (n - k - 1).
 """
 
-from .evaluation import FIT_SCHEME, NRMSE_DEFINITION, Evaluation, evaluate, model_displacement, model_series
+from .evaluation import (FIT_SCHEME, NRMSE_DEFINITION, Evaluation, evaluate, model_displacement, model_series,
+                         series_values)
 from .result import FitResult, Profile, information_criteria
 from .search import fit
 from .space import DEFAULT_BOUNDS
 
 __all__ = ["DEFAULT_BOUNDS", "FIT_SCHEME", "NRMSE_DEFINITION", "Evaluation", "FitResult", "Profile", "evaluate", "fit",
-           "information_criteria", "model_displacement", "model_series"]
+           "information_criteria", "model_displacement", "model_series", "series_values"]

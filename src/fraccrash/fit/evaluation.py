@@ -89,7 +89,18 @@ def _series(model: Model, t: np.ndarray, quantity: str, scheme: str | Scheme | N
 
 def series_values(model: Model, t: np.ndarray, quantity: str = "displacement", *,
                   scheme: str | Scheme | None = FIT_SCHEME, dt: float | None = None) -> np.ndarray:
-    """:func:`model_series`'s values alone (the fits' inner loop)."""
+    """:func:`model_series`'s values alone, without the :class:`SimulationResult` (the fits' inner loop).
+
+    Parameters
+    ----------
+    model, t, quantity, scheme, dt
+        As for :func:`model_series`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The quantity at ``t``, equal to ``model_series(...)[0]``.
+    """
     return _series(model, t, quantity, scheme, dt)[0]
 
 
