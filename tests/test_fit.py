@@ -258,8 +258,9 @@ def test_series_values_are_model_series_values_and_its_result_is_simulates(quant
     # the fits' residual (series_values) skips the SimulationResult; model_series builds it from the same run:
     # both must give what simulate gives, on a fixed-step run and on one whose model file asks for a tolerance
     t = np.linspace(0.0, 0.4, 80)   # beyond the impact's end: the continuation
-    for model in (two_rod_model(False), dataclasses.replace(
-            two_rod_model(False), simulation=dataclasses.replace(two_rod_model(False).simulation, rtol=1e-6, atol=1e-6))):
+    base = two_rod_model(False)
+    tolerant = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, rtol=1e-6, atol=1e-6))
+    for model in (base, tolerant):
         values, res = model_series(model, t, quantity, dt=2e-4)
         np.testing.assert_array_equal(series_values(model, t, quantity, dt=2e-4), values)
         ref = simulate(model, dt=2e-4, t_end=float(t.max()) + 4e-4)
