@@ -400,6 +400,29 @@ def test_ladder_rows_kept_between_runs_change_no_bit():
     assert np.array_equal(first.forces["short"], again.forces["short"])
 
 
+_DIRECT_CASES = ([("paper", load_model(ROOT / "examples" / "paper-two-rod-fractional.toml"), (1e-5,))]
+                 + [(f"random-{s}", random_model(s), (1e-5, 1e-7)) for s in (1, 3, 7, 10)]
+                 + [(f"harsh-{s}", harsh_model(s), (1e-5, 1e-7)) for s in (1, 3, 4)])
+
+
+@pytest.mark.parametrize("name, model, tols", _DIRECT_CASES, ids=[c[0] for c in _DIRECT_CASES])
+def test_error_controlled_fast_memory_matches_direct_sums(name, model, tols):
+    """The error-controlled path's fast memory (the step ladder's cached updates, the modes a uniform step
+    leaves out until they are read, EXP_ZERO) against memory="direct", exact product-trapezoidal sums that use
+    none of it (O(N^2): the paper's model at 1e-5 only): the same grid and x to the SOE's tolerance (measured
+    at rtol 1e-5 and 1e-8: t within 4.1e-11, x within 1.8e-11 on these models, at most 9e-14 where no
+    slider's yield end moves)."""
+    from fraccrash.schemes.pt2 import PT2Scheme
+
+    for tol in tols:
+        fast = fc.simulate(model, rtol=tol, atol=tol)
+        exact = fc.simulate(model, scheme=PT2Scheme(memory="direct"), rtol=tol, atol=tol)
+        assert fast.t.shape == exact.t.shape, (tol, fast.t.size, exact.t.size)
+        assert np.max(np.abs(fast.t - exact.t)) < 2e-10, tol
+        assert np.max(np.abs(fast.x - exact.x)) < 2e-10, tol
+        assert [(e.kind, e.rod) for e in fast.events] == [(e.kind, e.rod) for e in exact.events]
+
+
 def test_a_step_cut_just_after_its_node_does_not_shrink_the_next_to_zero():
     """Seed 107 of the harsher generator (five rods: fractional Kelvin-Voigt rods with alpha 0.04-0.05, one with
     a slider). At rtol = 1e-7 an event of it was located 1.5e-19 after a node, the next steps were proposed
