@@ -4,6 +4,7 @@ paths, the resumable store (kill -9 included) and the CLI's handling of bad or c
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 import signal
 import subprocess
@@ -401,3 +402,64 @@ def test_atlas_rows_name_violated_invariants(tmp_path):
     rows = [atlas.evaluate_point(spec, i) for i in range(spec.size)]
     assert rows[0]["invariants"] == ""
     assert "energy_created" in rows[1]["invariants"].split()
+
+
+def _row_from_result(spec, index):
+    """An atlas row built from simulate()'s SimulationResult (its energy, invariants, event_time, max_crush and
+    final): what evaluate_point, which reads the run's arrays instead, must give."""
+    values = spec.point(index)
+    row = dict.fromkeys(spec.columns()) | values | {"script": "", "invariants": "", "error": ""}
+    try:
+        model = spec.model.with_values(values)
+        r = fc.simulate(model, scheme=spec.scheme, dt=spec.dt, t_end=spec.t_end)
+    except InputError as exc:
+        return row | {"error": " ".join(str(exc).split())}
+    for name, arr in (("x", r.x), ("v", r.v), ("a", r.a), ("the kinetic energy", r.energy.kinetic),
+                      ("the energy residual", r.energy.residual)):
+        if not np.isfinite(arr).all():
+            t_bad = float(r.t[np.flatnonzero(~np.isfinite(arr))[0]])
+            return row | {"error": f"scheme {spec.scheme} overflowed: {name} is not finite from t = {t_bad:.6g} "
+                                   "(parameters outside the range it can integrate at this dt)"}
+    row |= {"script": r.script.value, "invariants": " ".join(c.name for c in r.invariants.checks if not c.ok)}
+    for rod in model.rods:
+        row[f"t_contact_{rod.name}"] = r.event_time("contact", rod.name)
+        row[f"t_separation_{rod.name}"] = r.event_time("separation", rod.name)
+    row |= {"t_approach_end": r.event_time("approach-end"), "t_capture": r.event_time("capture"),
+            "t_impact_end": r.event_time("impact-end")}
+    row["t_max_crush"], row["max_crush"] = r.max_crush
+    row["t_final"], _, row["v_final"] = r.final
+    return row
+
+
+@pytest.mark.parametrize("case", ["fixed", "tolerance", "slider", "gl-stiff", "inadmissible", "overflow"])
+def test_a_points_row_is_what_its_simulation_result_gives(case):
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    base = fc.load_model(examples / "paper-two-rod-fractional.toml")
+    vary = ["friction.mu=0.5:6:5", "short.engage_time=0.02:0.07:4"]
+    scheme, dt = None, None
+    if case == "tolerance":
+        base = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, rtol=1e-6, atol=1e-6))
+        dt = 1e-3
+    elif case == "slider":
+        long, short = base.rods
+        base = dataclasses.replace(base, rods=(dataclasses.replace(long, yield_force=5.0, hardening=2.0),
+                                               dataclasses.replace(short, yield_force=40.0)))
+    elif case == "gl-stiff":
+        base = fc.model_from_dict({"simulation": {"t_end": 0.3, "dt": 1e-4, "scheme": "gl"},
+                                   "rods": [{"name": "r0", "alpha": 0.5, "tau_x": 2.0, "tau_f": 0.1, "eps": 1.0,
+                                             "gap": 0.0}]})
+        vary = ["r0.eps=1:1e8:4"]
+    elif case == "inadmissible":
+        vary = ["long.tau_f=1:60:5"]   # tau_f >= tau_x = 36.7 at the last two points
+    elif case == "overflow":
+        base = fc.load_model(examples / "paper-one-rod.toml")
+        vary, scheme, dt = ["rod.eps=1:1e200:3"], "paper", 1e-3
+    spec = atlas.make_spec(base, vary, scheme=scheme, dt=dt)
+    rows = [atlas.evaluate_point(spec, i) for i in range(spec.size)]
+    assert rows == [_row_from_result(spec, i) for i in range(spec.size)]
+    if case in ("inadmissible", "overflow"):
+        assert rows[-1]["error"] and not rows[0]["error"]
+    if case == "gl-stiff":
+        assert "energy_created" in rows[-1]["invariants"].split()
+    if case == "slider":
+        assert any(r["script"] for r in rows) and all(r["max_crush"] > 0 for r in rows)

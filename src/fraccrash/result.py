@@ -113,6 +113,21 @@ def _account(x, v, F, FL, q, ke, W, wq, res):
         res[k] = 0.5 - ke[k] - wq[k] - tot
 
 
+def energy_arrays(x: np.ndarray, v: np.ndarray, forces: np.ndarray, forces_left: np.ndarray | None,
+                  friction: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The energy account's arrays of a run: (kinetic, work on each rod (rods, nodes), friction work, residual).
+
+    ``forces`` and ``forces_left`` are (rods, nodes) arrays (``forces_left`` None: continuous forces); the
+    arithmetic is :func:`cumulative_work`'s and :func:`friction_work`'s (KE(0) = 1/2 for v(0) = 1, eq. 9).
+    :attr:`SimulationResult.energy` is built from them; the atlas reads them from a run directly."""
+    n = x.size
+    ke, wq, residual = np.empty(n), np.empty(n), np.empty(n)
+    W = np.empty((forces.shape[0], n))
+    _account(np.asarray(x, dtype=float), np.asarray(v, dtype=float), forces,
+             forces if forces_left is None else forces_left, np.asarray(friction, dtype=float), ke, W, wq, residual)
+    return ke, W, wq, residual
+
+
 @njit(refcount=False)
 def _max_abs_outside_contact(t, F, rod, lo, hi):
     """max |F[rod[j], k]| over the nodes with lo[j] < t[k] < hi[j] (the intervals a rod is out of contact)."""
@@ -389,16 +404,12 @@ class SimulationResult:
     @cached_property
     def energy(self) -> EnergyAccount:
         """Energy account over time (computed on first access, then kept)."""
-        # KE(0) = 1/2: v(0) = 1 exactly (eq. 9); the work integrals as cumulative_work and friction_work give them
         left = self.forces_left or {}
         names = list(self.forces)
         n = self.x.size
         F = np.vstack([self.forces[k] for k in names]) if names else np.zeros((0, n))
         FL = np.vstack([left.get(k, self.forces[k]) for k in names]) if names else F
-        ke, wq, residual = np.empty(n), np.empty(n), np.empty(n)
-        W = np.empty((len(names), n))
-        _account(np.asarray(self.x, dtype=float), np.asarray(self.v, dtype=float), F, FL,
-                 np.asarray(self.friction, dtype=float), ke, W, wq, residual)
+        ke, W, wq, residual = energy_arrays(self.x, self.v, F, FL, self.friction)
         wp = {}
         if self.plastic is not None:
             wp = {k: _frozen(cumulative_work(self.forces[k], p, left.get(k))) for k, p in self.plastic.items()}

@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..events import EventKind
+from ..events import EventKind, classify
 from ..model import Model, Simulation, available_memory, check_run_memory, format_bytes
 from ..schemes import DEFAULT_SCHEME, check_slider_support, check_tolerance_support, get_scheme
-from ..simulate import simulate
+from ..result import EnergyAccount, check_invariants, energy_arrays
+from ..simulate import run_checked
 from .store import FORMAT
 
 MAX_AXES = 3
@@ -287,29 +288,41 @@ def evaluate_point(spec: AtlasSpec, index: int) -> dict[str, Any]:
     row["error"] = ""
     try:
         model = spec.model.with_values(values)
-        result = simulate(model, scheme=spec.scheme, dt=spec.dt, t_end=spec.t_end)
+        method, raw, _, _ = run_checked(model, scheme=spec.scheme, dt=spec.dt, t_end=spec.t_end)
     except InputError as exc:
         row["error"] = " ".join(str(exc).split())  # one line, whatever the message
         return row
-    series = {"x": result.x, "v": result.v, "a": result.a, "the kinetic energy": result.energy.kinetic,
-              "the energy residual": result.energy.residual}
+    # what simulate's SimulationResult would give (its energy, invariants, events, max crush, final state), read
+    # from the run's arrays: the result's construction was 12-21 % of a point (one test compares the two)
+    names = tuple(r.name for r in model.rods)
+    ke, W, wq, residual = energy_arrays(raw.x, raw.v, raw.forces, raw.forces_left, raw.friction)
+    series = {"x": raw.x, "v": raw.v, "a": raw.a, "the kinetic energy": ke, "the energy residual": residual}
     bad = next((k for k, arr in series.items() if not np.isfinite(arr).all()), None)
     if bad is not None:  # no NaN or infinity reaches atlas.csv: the point is outside the scheme's range
-        t_bad = float(result.t[np.flatnonzero(~np.isfinite(series[bad]))[0]])
+        t_bad = float(raw.t[np.flatnonzero(~np.isfinite(series[bad]))[0]])
         row["error"] = (f"scheme {spec.scheme} overflowed: {bad} is not finite from t = {t_bad:.6g} (parameters "
                         "outside the range it can integrate at this dt)")
         return row
-    row["script"] = result.script.value
-    # the physics checked on every run (result.invariants): the names of those violated, '' when all hold
-    row["invariants"] = " ".join(c.name for c in result.invariants.checks if not c.ok)
-    for r in model.rods:
-        row[f"t_contact_{r.name}"] = result.event_time(EventKind.CONTACT, r.name)
-        row[f"t_separation_{r.name}"] = result.event_time(EventKind.SEPARATION, r.name)
-    row["t_approach_end"] = result.event_time(EventKind.APPROACH_END)
-    row["t_capture"] = result.event_time(EventKind.CAPTURE)
-    row["t_impact_end"] = result.event_time(EventKind.IMPACT_END)
-    row["t_max_crush"], row["max_crush"] = result.max_crush
-    row["t_final"], _, row["v_final"] = result.final
+    row["script"] = classify(raw.events, names).value
+    # the physics checked on every run (as result.invariants): the names of those violated, '' when all hold
+    energy = EnergyAccount(kinetic=ke, rods={k: W[i] for i, k in enumerate(names)}, friction=wq, residual=residual)
+    invariants = check_invariants(raw.t, raw.x, {k: raw.forces[i] for i, k in enumerate(names)}, raw.friction,
+                                  raw.events, energy, model.friction.mu, method.energy_tolerance,
+                                  None if raw.plastic is None else {k: raw.plastic[i] for i, k in enumerate(names)},
+                                  tuple(raw.friction_switch))
+    row["invariants"] = " ".join(c.name for c in invariants.checks if not c.ok)
+    first: dict[tuple[EventKind, str | None], float] = {}
+    for ev in raw.events:
+        first.setdefault((ev.kind, ev.rod), ev.t)
+    for r in names:
+        row[f"t_contact_{r}"] = first.get((EventKind.CONTACT, r))
+        row[f"t_separation_{r}"] = first.get((EventKind.SEPARATION, r))
+    row["t_approach_end"] = first.get((EventKind.APPROACH_END, None))
+    row["t_capture"] = first.get((EventKind.CAPTURE, None))
+    row["t_impact_end"] = first.get((EventKind.IMPACT_END, None))
+    k = int(np.argmax(raw.x))
+    row["t_max_crush"], row["max_crush"] = float(raw.t[k]), float(raw.x[k])
+    row["t_final"], row["v_final"] = float(raw.t[-1]), float(raw.v[-1])
     return row
 
 
