@@ -352,11 +352,11 @@ def _history(i, tnew, n, h, use_soe, t, rp, ri, soe, mem, ja, jb):
         acc += rp[i, RP_W2L] * mR[i, n - 1] + rp[i, RP_W2R] * mL[i, n] + rp[i, RP_W1L] * mR[i, n]
         return acc, rp[i, RP_W1R]
     acc = 0.0
-    if ja == LEVEL_LATER:
-        ja = _level(tau, h)
-        jb = _level(t[n] - t[n - 1], h)
     if use_soe and p > st:
         _materialize(i, mem, ri, soe)
+        if ja == LEVEL_LATER:
+            ja = _level(tau, h)
+            jb = _level(t[n] - t[n - 1], h)
         if ja >= 0 and jb >= 0 and p == n - 1:
             # error-controlled: the modes (at t_p) decay over two ladder steps, from their cached updates
             ra = _level_row(i, ja, h, ri, soe) + LV_E
@@ -895,16 +895,29 @@ def _materialize(i, mem, ri, soe):
     ri[i, RI_LAZY] = 0
 
 
+@njit(inline="always", refcount=False)
+def _count_live_modes(i, ri, soe):
+    """RI_K_UNI and RI_K_E of rod i, from the uniform step's SOE_EW2 and SOE_E just set."""
+    k_uni = 0
+    k_e = 0
+    for l in range(ri[i, RI_K]):
+        if soe[SOE_EW2, i, l] != 0.0:
+            k_uni = l + 1
+        if soe[SOE_E, i, l] != 0.0:
+            k_e = l + 1
+    ri[i, RI_K_UNI] = k_uni
+    ri[i, RI_K_E] = k_e
+
+
 @njit(helper=True, refcount=False)
-def _init_uniform(h, rp, ri, soe):
+def _init_uniform(h, rp, ri, soe, mem):
     """The weights of a uniform step h that every such step reuses: the product-trapezoidal weights
     of the last two intervals (RP_W2L..RP_W1R) and the exact SOE update over h (SOE_EW2..SOE_P1); RP_HU = h.
     Fixed steps: the nominal step, once; error-controlled steps: again whenever the step changes."""
     for i in range(rp.shape[0]):
         if not _uniform_pt_weights(i, h, rp):
             continue
-        k_uni = 0
-        k_e = 0
+        _materialize(i, mem, ri, soe)   # the modes the old uniform step left out, before its update goes
         for l in range(ri[i, RI_K]):
             z = soe[SOE_LAM, i, l] * h
             p0, p1 = phi_coeffs(z)
@@ -912,36 +925,25 @@ def _init_uniform(h, rp, ri, soe):
             soe[SOE_P0, i, l] = h * p0
             soe[SOE_P1, i, l] = h * p1
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * decay(2.0 * z)
-            if soe[SOE_EW2, i, l] != 0.0:
-                k_uni = l + 1
-            if soe[SOE_E, i, l] != 0.0:
-                k_e = l + 1
-        ri[i, RI_K_UNI] = k_uni
-        ri[i, RI_K_E] = k_e
+        _count_live_modes(i, ri, soe)
 
 
 @njit(helper=True, refcount=False)
-def _init_level(j, h, rp, ri, soe):
+def _init_level(j, h, rp, ri, soe, mem):
     """_init_uniform for the ladder's level j (error-controlled steps), its SOE update from the level's rows."""
     L = _level_len(j, h)
     for i in range(rp.shape[0]):
         if not _uniform_pt_weights(i, L, rp):
             continue
         row = _level_row(i, j, h, ri, soe)
-        k_uni = 0
-        k_e = 0
+        _materialize(i, mem, ri, soe)
         for l in range(ri[i, RI_K]):
             e = soe[row + LV_E, i, l]
             soe[SOE_E, i, l] = e
             soe[SOE_P0, i, l] = soe[row + LV_P0, i, l]
             soe[SOE_P1, i, l] = soe[row + LV_P1, i, l]
             soe[SOE_EW2, i, l] = soe[SOE_W, i, l] * e * e
-            if soe[SOE_EW2, i, l] != 0.0:
-                k_uni = l + 1
-            if e != 0.0:
-                k_e = l + 1
-        ri[i, RI_K_UNI] = k_uni
-        ri[i, RI_K_E] = k_e
+        _count_live_modes(i, ri, soe)
 
 
 @njit(helper=True, refcount=False)
@@ -1200,7 +1202,7 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
     uni_E = soe[SOE_E]
     uni_P0 = soe[SOE_P0]
     uni_P1 = soe[SOE_P1]
-    _init_uniform(h, rp, ri, soe)
+    _init_uniform(h, rp, ri, soe, mem)
 
     nev = 0
     s = 1.0                                   # direction of motion
@@ -1582,12 +1584,10 @@ def run_pt2(cfg, rp, ri, soe, mem, wk, so, cand, cpsi, nodes, rout, phase, ev_t,
             # error-controlled steps: the next steps are tau_next long; their uniform weights, once (a level's
             # SOE update from its rows)
             jn = _level(tau_next, h) if levels else -1
-            for i in range(R):
-                _materialize(i, mem, ri, soe)   # before the uniform step's SOE_E .. SOE_P1 change
             if jn >= 0:
-                _init_level(jn, h, rp, ri, soe)
+                _init_level(jn, h, rp, ri, soe, mem)
             else:
-                _init_uniform(tau_next, rp, ri, soe)
+                _init_uniform(tau_next, rp, ri, soe, mem)
         n = n1
     if nev > ev_t.size:
         status = ST_EVENT_OVERFLOW
@@ -1598,8 +1598,8 @@ SIGNATURES = {
     "_illinois": "i8 f8 f8 f8 i8 f8 b1 f8 F1 F2 F2 I2 F3 F3 F2 I1 I2",
     "_zener1_step": "f8 f8 f8 f8 f8 f8 f8 b1",
     "_history": "i8 f8 i8 f8 b1 F1 F2 I2 F3 F3 i8 i8",
-    "_init_uniform": "f8 F2 I2 F3",
-    "_init_level": "i8 f8 F2 I2 F3",
+    "_init_uniform": "f8 F2 I2 F3 F3",
+    "_init_level": "i8 f8 F2 I2 F3 F3",
     "_commit_l_stable": "i8 i8 f8 f8 f8 F1 F2 F3",
     "_level_row": "i8 i8 f8 I2 F3",
     "_engage": "i8 i8 F1 F2 F2 I2 F3 F3 F3 F1 I1 I1 i8 b1",
