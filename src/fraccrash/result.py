@@ -408,7 +408,7 @@ class SimulationResult:
         names = list(self.forces)
         n = self.x.size
         F = np.vstack([self.forces[k] for k in names]) if names else np.zeros((0, n))
-        FL = np.vstack([left.get(k, self.forces[k]) for k in names]) if names else F
+        FL = np.vstack([left.get(k, self.forces[k]) for k in names]) if names and left else None
         ke, W, wq, residual = energy_arrays(self.x, self.v, F, FL, self.friction)
         wp = {}
         if self.plastic is not None:
