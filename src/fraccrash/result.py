@@ -389,6 +389,10 @@ class SimulationResult:
     friction_switch: tuple[int, ...] = ()
     """Steps in which the Coulomb force changed direction (the block reversed inside the step, ``gl``): there
     ``friction`` is the step's mean friction (``RawTrajectory.friction_switch``)."""
+    warnings: tuple[str, ...] = ()
+    """What the run's settings leave uncertain, each a sentence (not a violated invariant): a fixed step that
+    does not resolve a contact (:func:`fraccrash.simulate.unresolved_contact`). In summary.json; the CLI prints
+    them."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs
@@ -396,6 +400,7 @@ class SimulationResult:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "forces", MappingProxyType({k: _frozen(v) for k, v in self.forces.items()}))
         object.__setattr__(self, "events", tuple(self.events))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
         object.__setattr__(self, "status", Status(self.status))
         if self.plastic is not None:
             object.__setattr__(self, "plastic", MappingProxyType({k: _frozen(v) for k, v in self.plastic.items()}))
@@ -476,7 +481,7 @@ class SimulationResult:
                "max_crush": {"t": tm, "x": xm}, "final": {"t": tf, "x": xf, "v": vf},
                **self._plastic_summary(),
                "forces_final": self.forces_final, "energy": self.energy.final(),
-               "invariants": self.invariants.as_dict()}
+               "invariants": self.invariants.as_dict(), "warnings": list(self.warnings)}
         if self.stepping is not None:
             out["stepping"] = self.stepping.as_dict()
         if self.units is not None:

@@ -75,3 +75,43 @@ def validate_law(alpha: float, tau_x: float, tau_f: float, eps: float, prefix: s
         raise InputError(f"{p}tau_f", f"must be < tau_x (eq. 5: tau_x > tau_f), got tau_f={tau_f:g} >= tau_x={tau_x:g}")
     if not eps > 0.0:
         raise InputError(f"{p}{stiffness_field}", f"must be > 0 (eq. 5), got {eps:g}")
+
+
+def contact_frequency(laws) -> float:
+    """The natural frequency of the unit block pressed by ``laws`` in parallel.
+
+    The fixed point of
+
+        omega^2 = sum_i k_i(omega),     k_i(w) = eps_i (1 + tau_x_i w^alpha_i) / (1 + tau_f_i w^alpha_i),
+
+    each law's modulus (eq. 8 in the Laplace domain) at s = w. 1 / omega is the time the block takes to
+    respond to those rods: for a stiff elastic rod about sqrt(eps tau_x / tau_f), for a damper-like one
+    (Kelvin-Voigt, alpha = 1) about eps tau_x, its damping rate. Found by fixed-point iteration from 1 (k grows
+    like w^alpha with alpha <= 1, so w -> sqrt(sum k(w)) contracts). The compiled ``pt2`` kernel uses the same
+    definition for the horizon of a velocity error (``_v_horizon``).
+
+    Parameters
+    ----------
+    laws
+        Rods (:class:`~fraccrash.Rod`) or laws (:class:`~fraccrash.ZenerLaw`): anything with ``alpha``,
+        ``tau_x``, ``tau_f`` and ``eps`` (dimensionless).
+
+    Returns
+    -------
+    float
+        omega (dimensionless); 0 for no laws.
+    """
+    laws = list(laws)
+    if not laws:
+        return 0.0
+    w = 1.0
+    for _ in range(200):
+        total = 0.0
+        for law in laws:
+            wa = w ** law.alpha
+            total += law.eps * (1.0 + law.tau_x * wa) / (1.0 + law.tau_f * wa)
+        w_new = math.sqrt(total)
+        if abs(w_new - w) <= 1e-9 * w:
+            return w_new
+        w = w_new
+    return w

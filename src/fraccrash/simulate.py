@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 from .errors import InputError
-from .events import classify
+from .events import Event, EventKind, classify
 from .model import Model, check_settings, check_tolerances
+from .rheology import contact_frequency
 from .result import SimulationResult, Stepping, phase_labels
 from .schemes import RawTrajectory, Scheme, check_slider_support, check_tolerance_support, get_scheme
 
@@ -74,6 +78,64 @@ def run_checked(model: Model, *, scheme: str | Scheme | type[Scheme] | None = No
     return method, raw, run_dt, tols
 
 
+RESOLVE_LIMIT = 0.1
+"""The largest omega dt at which a fixed step resolves a contact (omega: :func:`~fraccrash.rheology.contact_frequency`
+of the rods in contact). Measured against the alpha = 1 hybrid ODE on stiff contacts (docs/numerics.md,
+"Contacts the step does not resolve"): pt2's error in x falls at its order 2 from omega dt ~ 0.1 down; above it the
+error stalls (7 % of the maximum crush at omega dt = 1 and 2 on a two-rod model, 0.7 % at 0.1)."""
+
+
+def unresolved_contact(model: Model, events: Sequence[Event], dt: float) -> str | None:
+    """The warning a fixed-step run gets when ``dt`` does not resolve one of its contacts.
+
+    At each contact and re-contact of the run, omega is the :func:`~fraccrash.rheology.contact_frequency` of
+    the rods then in contact; the largest omega dt is compared with :data:`RESOLVE_LIMIT`. :func:`simulate`
+    puts the sentence in ``result.warnings`` (fixed steps only: error-controlled steps resolve a contact by
+    their error estimate).
+
+    Parameters
+    ----------
+    model
+        The model that was run (its rods' laws; its units, for a sentence in seconds).
+    events
+        The run's events, in time order.
+    dt
+        The run's fixed step (dimensionless).
+
+    Returns
+    -------
+    str or None
+        One sentence naming the contact, omega, omega dt and the step that would resolve it; None when every
+        contact is resolved.
+    """
+    laws = {r.name: r for r in model.rods}
+    touching: set[str] = set()
+    worst = (0.0, None, ())
+    for ev in events:
+        if ev.kind is EventKind.SEPARATION:
+            touching.discard(ev.rod)
+        elif ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
+            touching.add(ev.rod)
+            w = contact_frequency(laws[k] for k in sorted(touching))
+            if w > worst[0]:
+                worst = (w, ev.t, tuple(k for k in laws if k in touching))
+    w, t, rods = worst
+    if w * dt <= RESOLVE_LIMIT:
+        return None
+    wdt = w * dt
+    digits = 3
+    while digits < 8 and float(f"{wdt:.{digits}g}") <= RESOLVE_LIMIT:
+        digits += 1
+    scale, unit = (model.units.time, " s") if model.units is not None else (1.0, "")
+    advice = RESOLVE_LIMIT / w * scale
+    advice = math.floor(advice / 10 ** math.floor(math.log10(advice) - 1)) * 10 ** math.floor(math.log10(advice) - 1)
+    return (f"dt = {dt * scale:g}{unit} does not resolve the contact at t = {t * scale:.6g}{unit} (rods in contact: "
+            f"{', '.join(rods)}): the block's natural frequency on them is omega = {w / scale:.4g}"
+            f"{' rad/s' if unit else ''}, omega dt = {wdt:.{digits}g} > {RESOLVE_LIMIT:g}, where fixed steps have "
+            f"not reached their order and x can be off by percents of the crush; use dt <= {advice:.2g}{unit} or "
+            f"error-controlled steps (rtol, scheme pt2)")
+
+
 def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
                 tols: tuple[float, float] | None) -> SimulationResult:
     """The :class:`SimulationResult` of a run of :func:`run_checked`."""
@@ -84,6 +146,8 @@ def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
                         rtol=None if tols is None else tols[0], atol=None if tols is None else tols[1],
                         error_estimate=raw.error_estimate)
     names = tuple(r.name for r in model.rods)
+    unresolved = None if tols is not None else unresolved_contact(model, raw.events, run_dt)
+    warnings = () if unresolved is None else (unresolved,)
     return SimulationResult(scheme=method.name, dt=run_dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
                             forces={n: raw.forces[i] for i, n in enumerate(names)}, friction=raw.friction,
                             phase=phase_labels(raw.phase), events=raw.events,
@@ -93,4 +157,4 @@ def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
                             mu=model.friction.mu, energy_tolerance=method.energy_tolerance,
                             plastic=None if raw.plastic is None else
                             {n: raw.plastic[i] for i, n in enumerate(names)}, stepping=stepping,
-                            friction_switch=tuple(raw.friction_switch))
+                            friction_switch=tuple(raw.friction_switch), warnings=warnings)

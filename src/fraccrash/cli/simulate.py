@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
     check_finite_result(result, model)
     for violation in result.invariants.violations:   # also in summary.json and result.message
         print(f"fraccrash: warning: {args.model}: invariant violated: {violation}", file=sys.stderr)
+    for warning in result.warnings:   # also in summary.json
+        print(f"fraccrash: warning: {args.model}: {warning}", file=sys.stderr)
     files = {"trajectory.csv": csv_bytes(result.columns(), "trajectory.csv"),
              "summary.json": json_bytes(result.summary(), "summary.json"),
              "trajectory.png": figure_bytes(plots.trajectory_figure(result, title=model.name))}
