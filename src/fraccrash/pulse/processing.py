@@ -10,7 +10,12 @@ Rules, applied in this order by :func:`process` (all times in s, accelerations i
 2. **Zero offset** (acceleration channels only). The mean of the pre-impact samples is subtracted: the
    samples of the channel's own offset interval when the file gives one (ISO-MME ``Start/End offset
    interval``), otherwise the last 10 ms before T0 (all pre-impact samples if there are fewer). A record
-   without pre-impact samples is left as it is.
+   without pre-impact samples is left as it is. A window that evidently holds part of the impact is an
+   error (:func:`offset_window_drift`): over consecutive blocks of :data:`OFFSET_BLOCK_S` ending at the
+   window's end, its largest and smallest block means differ by more than :data:`OFFSET_DRIFT_MAX` of
+   the CFC 60 peak after T0 and by more than :data:`OFFSET_DRIFT_NOISE` standard errors of a block mean.
+   A sensor's honest offset is flat, however large; a window of fewer than
+   :data:`OFFSET_MIN_BLOCKS` blocks is not checked.
 3. **CFC filter** (SAE J211-1 Appendix C, identical to ISO 6487 Annex A up to the design constant): the
    two-pole Butterworth low-pass difference equation
 
@@ -66,6 +71,15 @@ J211_DESIGN_FACTOR = 2.0775
 
 OFFSET_WINDOW_S = 0.010
 """Default pre-impact window for the zero offset, s."""
+
+OFFSET_BLOCK_S = 0.001
+"""Block length of the offset-window check, s (at least 2 samples)."""
+OFFSET_MIN_BLOCKS = 3
+"""The offset-window check needs at least this many blocks (a shorter window is not checked)."""
+OFFSET_DRIFT_MAX = 0.2
+"""An offset window whose block means differ by more than this fraction of the pulse's CFC 60 peak ..."""
+OFFSET_DRIFT_NOISE = 10.0
+"""... and by more than this many standard errors of a block mean holds part of the impact."""
 
 _PAD_MIN_SAMPLES = 100
 _PAD_MIN_S = 0.010
@@ -190,6 +204,54 @@ def _finite_positive(name: str, value: float) -> float:
     return value
 
 
+def offset_window_drift(window: np.ndarray, after: np.ndarray, dt: float) -> tuple[float, float, float] | None:
+    """(drift D, pulse scale S, block noise N) of a zero-offset window, or None when it is too short to tell.
+
+    ``window`` holds the raw samples of the offset window, ``after`` the offset-removed channel from T0 on.
+    D = largest minus smallest mean over consecutive blocks of :data:`OFFSET_BLOCK_S` (at least 2 samples)
+    ending at the window's end; S = largest magnitude of the CFC 60 low-pass of ``after`` (``after`` itself
+    when the sample rate is too low for CFC 60); N = median of the blocks' sample standard deviations over
+    the square root of their length (the standard error of a block mean for white noise).
+    """
+    nb = max(2, round(OFFSET_BLOCK_S / dt))
+    k = window.size // nb
+    if k < OFFSET_MIN_BLOCKS or after.size < 3:
+        return None
+    blocks = np.asarray(window[window.size - k * nb:], dtype=float).reshape(k, nb)
+    means = blocks.mean(axis=1)
+    drift = float(means.max() - means.min())
+    low = after if 1.0 / dt <= 2 * J211_DESIGN_FACTOR * 60 else cfc_filter(after, dt, 60)
+    scale = float(np.max(np.abs(low)))
+    noise = float(np.median(blocks.std(axis=1, ddof=1)) / math.sqrt(nb))
+    return drift, scale, noise
+
+
+def _check_offset_window(window: np.ndarray, after: np.ndarray, dt: float, *, t0_given: bool, t0: float,
+                         from_file: bool, pulse: Pulse) -> None:
+    """InputError when the zero-offset window evidently holds part of the impact (see the module docstring)."""
+    found = offset_window_drift(window, after, dt)
+    if found is None:
+        return
+    drift, scale, noise = found
+    if not (drift > OFFSET_DRIFT_MAX * scale and drift > OFFSET_DRIFT_NOISE * noise):
+        return
+    block = 1e3 * max(2, round(OFFSET_BLOCK_S / dt)) * dt
+    what = (f"its {block:g} ms block means differ by {drift:.3g} m/s^2, {100 * drift / scale:.0f} % of the pulse's "
+            f"CFC 60 peak {scale:.3g} m/s^2 and {drift / noise if noise > 0 else math.inf:.0f} standard errors "
+            f"(a sensor's offset is flat: at most {100 * OFFSET_DRIFT_MAX:g} % or {OFFSET_DRIFT_NOISE:g} are "
+            "taken for one)")
+    if t0_given:
+        raise InputError("t0", f"the zero-offset window before first contact at `t0` = {t0:g} s holds part of the "
+                         f"impact: {what}; give the file time of first contact (default: the file's t = 0)")
+    if from_file:
+        raise InputError("offset interval", f"the channel's Start/End offset interval holds part of the impact: "
+                         f"{what}", pulse.describe())
+    field = pulse.time_field or "time"
+    raise InputError(field, f"the file's t = 0 is not first contact: the 10 ms zero-offset window before it holds "
+                     f"part of the impact: {what}; give the file time of first contact as `t0`",
+                     pulse.describe())
+
+
 def resolve_cfc(pulse: Pulse, cfc: int | str | None) -> tuple[int | None, bool]:
     """(class of the data used, whether to filter here) for a requested ``cfc`` (a class, None for
     unfiltered, or :data:`AUTO`); InputError when a filtered channel is asked for anything else."""
@@ -270,6 +332,8 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
     offset = 0.0
     if pulse.quantity == "acceleration" and pre.any():
         offset = float(np.mean(x[pre]))
+        _check_offset_window(x[pre], x[i0:] - offset, dt, t0_given=t0_given, t0=t0,
+                             from_file=pulse.offset_window is not None, pulse=pulse)
     raw = x - offset
     if pulse.quantity == "displacement":
         raw = x - x[i0]

@@ -76,6 +76,9 @@ class Pulse:
     None for data as measured: such data are never filtered again."""
     metadata: dict = field(default_factory=dict)
     """Everything else the file said, as strings."""
+    time_field: str | None = None
+    """The field of the file that sets its time axis, and so its ``t = 0`` (a CSV time column, an ISO-MME
+    ``Time of first sample`` or time channel), for messages about the file's time zero."""
 
     def describe(self) -> str:
         """A short label: path and channel."""

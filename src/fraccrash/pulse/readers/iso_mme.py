@@ -293,7 +293,9 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
                  v0=_metadata_number(mme_meta, "velocity test object 1", "m/s", "Velocity test object 1", source),
                  mass=_metadata_number(mme_meta, "mass test object 1", "kg", "Mass test object 1", source),
                  offset_window=window, filter_class=letter, filtered_cfc=cfc,
-                 metadata={**mme_meta, **{f"channel.{k}": v for k, v in head.items()}})
+                 metadata={**mme_meta, **{f"channel.{k}": v for k, v in head.items()}},
+                 time_field=(f"{where}: time channel {head['reference channel name'].strip()}" if explicit
+                             else f"{where}: Time of first sample"))
 
 
 def _explicit_time(tree: _Tree, codes: dict[str, str], head: dict[str, str], where: str, n: int, source: str,

@@ -55,4 +55,4 @@ def read_xy(path: str | Path, unit: str | None = None) -> Pulse:
                              f"pass `unit` ({', '.join(UNIT_NAMES)})", source)
     quantity, factor = parse_unit(unit, "unit")
     return Pulse(t=t, values=np.array(vv) * factor, quantity=quantity, dt=dt, unit=unit, fmt="nhtsa-xy",
-                 path=source)
+                 path=source, time_field="time (first column)")
