@@ -187,3 +187,19 @@ def test_out_is_a_file(tmp_path):
 def test_usage_error_exit_2():
     proc = run_cli("simulate")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_simulate_metrics_of_a_capture_after_rebound(tmp_path, capsys):
+    """metrics.json of a run captured during the rebound (tester's D2, t_end = 0.25 s): the rebound is the
+    trajectory's most negative velocity (trajectory.csv, by numpy), not the ~0 of its last sample."""
+    import json
+
+    out = tmp_path / "out"
+    assert main(["simulate", str(EXAMPLES / "paper-two-rod-fractional-si.toml"), "--out", str(out),
+                 "--t-end", "0.25"]) == 0
+    capsys.readouterr()
+    assert json.loads((out / "summary.json").read_text())["script"] == "capture-rebound-partial"
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["rebound_velocity_m_s"] == pytest.approx(0.2436, abs=1e-4)
+    assert m["delta_v_m_s"] == pytest.approx(9.7222222 + 0.2436, abs=1e-4)
+    assert m["restitution"] == pytest.approx(0.2436 / 9.7222222, abs=1e-5)

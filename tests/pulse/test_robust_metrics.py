@@ -168,3 +168,26 @@ def test_a_truncated_record_never_invents_a_metric(nhtsa, cfc):
                 assert m.unsupported.get(key), (t_cut, key)
             else:
                 assert value == pytest.approx(full[key], rel=tol[key]), (t_cut, key)
+
+
+@pytest.mark.parametrize("t_end", [0.25, 0.4])
+@pytest.mark.parametrize("cfc", [None, 180])
+def test_simulated_capture_after_rebound_reports_the_rebound(t_end, cfc):
+    """Tester's D2: a run that friction captures during the rebound took its last sample (v ~ 0) as the
+    separation: v_r 1.2e-8 m/s, delta-v 9.7222 m/s. The reference is the trajectory itself: the most
+    negative velocity (finite differences of x by numpy) after the maximum crush, 0.2436 m/s."""
+    import fraccrash as fc
+    from fraccrash.pulse import metrics_from_result
+
+    model = fc.load_model("examples/paper-two-rod-fractional-si.toml")
+    r = fc.simulate(model, t_end=t_end / model.units.time)
+    assert r.script is fc.Script.CAPTURE_REBOUND_PARTIAL
+    u = model.units
+    v = np.gradient(np.asarray(r.x), np.asarray(r.t)) * u.velocity
+    v_r = -float(np.min(v[int(np.argmax(r.x)):]))
+    assert v_r == pytest.approx(0.2436, abs=1e-4)
+    m = metrics_from_result(r, cfc=cfc)
+    tol = 1e-9 if cfc is None else 2e-5  # CFC 180 rounds the pulse off a little
+    assert m.rebound_velocity_m_s == pytest.approx(v_r, abs=tol)
+    assert m.delta_v_m_s == pytest.approx(u.v0 + v_r, abs=tol)
+    assert m.restitution == pytest.approx(v_r / u.v0, abs=tol)

@@ -14,7 +14,8 @@ v(t) = v0 + integral of a, and the dynamic crush C(t) = integral of v from first
   frequency f and amplitude A moves the minimum by at most about A / (2 pi f); on NHTSA test 7504 v_r
   ranges from 1.045 m/s (CFC 60) to 1.077 m/s (unfiltered). A record that ends before t_60 + 10 ms (the
   filter's end padding can fake a crossing near the end), or whose smallest velocity is its last sample,
-  has not separated: the rebound metrics are then null.
+  has not separated: the rebound metrics are then null. A simulation that stopped at its separation or
+  capture event holds the whole impact: the same rule applies, the window cut at its end.
 * **Rebound velocity** v_r = max(0, -v(t_s)): the vehicle's largest rearward speed after maximum crush
   (m/s, positive away from the barrier).
 * **Coefficient of restitution** e = v_r / v0: the rebound velocity over the impact velocity.
@@ -157,11 +158,15 @@ def separation(t: np.ndarray, v: np.ndarray, a_sep: np.ndarray, i_max: int,
 
     ``a_sep`` is the acceleration that tells when the contact has ended (the CFC 60 one for measured data,
     see the module docstring); ``v`` the velocity whose minimum is the rebound. ``ends_at_separation``:
-    the record is known to stop at the separation (a simulation that ends at its separation event).
+    the record is known to hold the whole impact (a simulation that stopped at its separation or capture
+    event): the same rule applies, with the search window cut at the record's end, which also closes it
+    when the acceleration never returns to >= 0 (the run stopped first).
     """
-    if ends_at_separation:
-        return t.size - 1, float(t[-1]), None
     after = np.flatnonzero(a_sep[i_max + 1:] >= 0.0)
+    if ends_at_separation:
+        t60 = float(t[i_max + 1 + int(after[0])]) if after.size else None
+        end = t.size if t60 is None else int(np.searchsorted(t, t60 + window, side="right"))
+        return i_max + int(np.argmin(v[i_max:end])), t60, None
     if after.size == 0:
         return None, None, (f"the record ends before separation: the CFC {SEPARATION_CFC} acceleration is still "
                             f"negative at its end (t = {t[-1]:.4g} s)")
@@ -373,7 +378,9 @@ def metrics_from_result(result, mass: float | None = None, *, cfc: int | None = 
         raise InputError("result", f"too short a run for metrics ({t.size} steps)")
     from ..events import Script
 
-    # a finished run stops at the end of its impact (separation or capture): the rebound is over there
+    # a finished run stops at the end of its impact (separation or capture): the record holds the whole
+    # rebound, whose largest rearward speed is found by the measured-pulse rule (friction may have
+    # slowed it before a capture; v at the last sample is then ~0, not the rebound)
     sep_end = getattr(result, "script", Script.UNFINISHED) is not Script.UNFINISHED
     if cfc is None:
         # from the grid displacements, whatever instant the scheme's velocity array refers to; the nodes
