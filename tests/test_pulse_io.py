@@ -293,3 +293,52 @@ def test_time_zero_rules(tmp_path):
                                                                           cfc=None)).max_crush_m, rel=1e-9)
     with pytest.raises(InputError, match="^t0: "):
         process(read_pulse(early), v0=15.0, t0=5.0)
+
+
+# -- a UTF-8 byte-order mark (Excel's 'CSV UTF-8', Notepad) ---------------------------------------------
+
+BOM = b"\xef\xbb\xbf"
+
+
+def _add_bom(path):
+    path.write_bytes(BOM + path.read_bytes())
+    return path
+
+
+def test_csv_with_a_byte_order_mark(tmp_path):
+    t = np.arange(-0.02, 0.15, 1 / FS)
+    path = _add_bom(_csv(tmp_path / "p.csv", ["time_s", "accel_g"], zip(t, _half_sine(t) / G0)))
+    p = read_pulse(path)
+    np.testing.assert_allclose(p.values, _half_sine(t), atol=1e-9)
+    # a named column that happens to be the first one
+    path = _add_bom(_csv(tmp_path / "q.csv", ["t_s", "a"], zip(t, _half_sine(t))))
+    assert read_pulse(path, time_column="t_s", time_unit="s", value_column="a", unit="m/s^2").t[0] == \
+        pytest.approx(-0.02)
+
+
+def test_xy_with_a_byte_order_mark(tmp_path):
+    t = np.arange(-0.02, 0.15, 1 / FS)
+    path = _add_bom(_xy(tmp_path / "v1.001", t, _half_sine(t) / G0))
+    p = read_pulse(path, unit="g")
+    assert p.fmt == "nhtsa-xy" and p.t[0] == pytest.approx(-0.02)
+    np.testing.assert_allclose(p.values, _half_sine(t), atol=1e-6)
+
+
+@pytest.mark.parametrize("alone", [True, False])
+def test_iso_mme_channel_with_a_byte_order_mark_keeps_its_code_and_filter_class(tmp_path, alone):
+    """The BOM stuck to 'Channel code': the code and its filter class C were lost, and a channel already
+    at CFC 180 was filtered again; a .001 given alone was taken for an X-Y file."""
+    folder = _iso(tmp_path / "test", [("10VEHCCG0000ACXC", "g", -0.02, _pulse_values() / G0, [])])
+    data = _add_bom(folder / "Channel" / "T1.001")
+    p = read_pulse(data if alone else folder)
+    assert (p.fmt, p.channel, p.filter_class, p.filtered_cfc) == ("iso-mme", "10VEHCCG0000ACXC", "C", 180)
+    pp = process(p)
+    assert pp.cfc == 180 and not pp.cfc_applied
+
+
+def test_fit_takes_a_t_x_table_with_a_byte_order_mark_for_a_table(tmp_path):
+    from fraccrash.cli.fit import is_pulse_file
+
+    path = tmp_path / "tx.csv"
+    path.write_bytes(BOM + b"t,x\n0,0\n0.1,0.1\n")
+    assert not is_pulse_file(str(path))

@@ -75,7 +75,7 @@ def is_pulse_file(spec: str) -> bool:
     if path.is_dir() or path.suffix.lower() in (".mme", ".zip") or re.fullmatch(r"\.\d{3}", path.suffix):
         return True
     try:
-        with path.open(encoding="utf-8", errors="replace") as fh:
+        with path.open(encoding="utf-8-sig", errors="replace") as fh:  # a byte-order mark is dropped
             for line in fh:
                 if line.strip() and not line.lstrip().startswith("#"):
                     header = {c.strip().lower() for c in next(csv.reader([line]))}

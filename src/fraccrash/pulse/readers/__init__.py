@@ -37,7 +37,7 @@ import re
 from pathlib import Path
 
 from ...errors import InputError
-from ._common import G0, QUANTITIES, UNIT_NAMES, Pulse, check_uniform, parse_unit
+from ._common import G0, QUANTITIES, UNIT_NAMES, Pulse, check_uniform, head_lines, parse_unit
 from .csvfile import CSV_COLUMNS, CSV_TIME_COLUMNS, TIME_UNITS, read_csv
 from .iso_mme import (
     FILTER_CLASSES,
@@ -56,32 +56,21 @@ __all__ = ["CSV_COLUMNS", "CSV_TIME_COLUMNS", "FILTER_CLASSES", "G0", "QUANTITIE
 
 
 def _looks_like_csv(path: Path) -> bool:
-    try:
-        with path.open("r", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                s = line.strip()
-                if s and not s.startswith("#"):
-                    return "," in s and re.search(r"[A-Za-z_]", s) is not None
-    except OSError:
-        return False
+    for line in head_lines(path, 200):
+        s = line.strip()
+        if s and not s.startswith("#"):
+            return "," in s and re.search(r"[A-Za-z_]", s) is not None
     return False
 
 
 def _looks_like_iso_data(path: Path) -> bool:
     """An ISO-MME data file: its header (``key :value`` lines, in any order) names a channel code."""
-    try:
-        with path.open("r", encoding="iso-8859-1") as fh:
-            for _ in range(80):
-                line = fh.readline()
-                if not line:
-                    return False
-                key, sep, _ = line.partition(":")
-                if not sep:
-                    return False
-                if key.strip().lower() == "channel code":
-                    return True
-    except OSError:
-        return False
+    for line in head_lines(path, 80):
+        key, sep, _ = line.partition(":")
+        if not sep:
+            return False
+        if key.strip().lower() == "channel code":
+            return True
     return False
 
 

@@ -88,6 +88,22 @@ class Pulse:
 # -- helpers -----------------------------------------------------------------------------------------
 
 
+UTF8_BOM = b"\xef\xbb\xbf"
+"""The UTF-8 byte-order mark some Windows programs (Excel's 'CSV UTF-8', Notepad) put before the text."""
+
+
+def decode_text(raw: bytes) -> str:
+    """Text of a pulse file's bytes: UTF-8, else ISO-8859-1; a leading UTF-8 byte-order mark is dropped
+    (it would otherwise stick to the first header key, column name or number)."""
+    if raw.startswith(UTF8_BOM):
+        raw = raw[len(UTF8_BOM):]
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        # ISO-MME files are commonly ISO-8859-1 (their degree signs and umlauts)
+        return raw.decode("iso-8859-1")
+
+
 def _read_text(path: Path) -> str:
     try:
         raw = path.read_bytes()
@@ -95,11 +111,18 @@ def _read_text(path: Path) -> str:
         raise InputError("", "file not found", str(path)) from None
     except (IsADirectoryError, PermissionError) as exc:
         raise InputError("", f"cannot read ({exc.__class__.__name__})", str(path)) from None
+    return decode_text(raw)
+
+
+def head_lines(path: Path, n: int) -> list[str]:
+    """The first ``n`` lines of a file, decoded like :func:`_read_text` (for recognising formats); [] if
+    it cannot be read."""
     try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        # ISO-MME files are commonly ISO-8859-1 (their degree signs and umlauts)
-        return raw.decode("iso-8859-1")
+        with path.open("rb") as fh:
+            raw = b"".join(fh.readline() for _ in range(n))
+    except OSError:
+        return []
+    return decode_text(raw).splitlines()
 
 
 def _float(text: str, where: str, source: str) -> float:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
-from ._common import Pulse, _float, _metadata_number, _read_text, check_uniform, parse_unit
+from ._common import Pulse, _float, _metadata_number, _read_text, check_uniform, decode_text, parse_unit
 
 FILTER_CLASSES = {"A": 1000, "B": 600, "C": 180, "D": 60}
 """ISO-MME filter class (16th character of the channel code) -> the CFC the data already carry."""
@@ -50,11 +50,7 @@ class _Tree:
 
     def read(self, rel: str) -> str:
         if self.zip is not None:
-            raw = self.zip.read(self._members[rel])
-            try:
-                return raw.decode("utf-8")
-            except UnicodeDecodeError:
-                return raw.decode("iso-8859-1")
+            return decode_text(self.zip.read(self._members[rel]))
         return _read_text(self.root / rel)
 
     def label(self, rel: str) -> str:
