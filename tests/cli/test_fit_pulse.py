@@ -141,3 +141,23 @@ def test_fit_on_the_delivered_nhtsa_csv_in_si(tmp_path, capsys):
     line = np.sqrt(np.mean((np.polyval(np.polyfit(t, v, 1), t) - v) ** 2))
     assert doc["si"]["rmse"] < 0.3 * line
     assert (out / "fit.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("flags", [[], ["--time-column", "time_ms", "--time-unit", "ms", "--value-column",
+                                           "displacement_m", "--unit", "m"]])
+def test_window_is_in_the_files_time_unit(files, tmp_path, capsys, flags):
+    """Tester's D4: `--window 0:30` on a time_ms file was taken as seconds (every point fitted). The
+    reference is the file itself: its rows with 0 <= time <= 30 ms, counted by numpy."""
+    _, start, _ = files
+    path = _displacement_pulse(tmp_path / "p.csv", "time_ms")
+    t_file = np.loadtxt(path, delimiter=",", skiprows=2)[:, 0] * 1e-3
+    expected = int(np.sum((t_file >= 0) & (t_file <= 0.030 + 1e-12)))
+    assert expected < int(np.sum(t_file >= 0)) - 50
+    out = tmp_path / "out"
+    code = main(["fit", "--model", str(start), "--data", str(path), "--free", "friction.mu", "--starts", "1",
+                 "--dt", "2e-4", "--window", "0:30", "--out", str(out), *flags])
+    assert code == 0, capsys.readouterr().err
+    doc = json.loads((out / "fit.json").read_text())
+    t_fit = np.array(doc["residuals"]["t"]) * doc["si"]["v0_m_s"] / doc["si"]["g_m_s2"]
+    assert t_fit.size == expected
+    assert t_fit[-1] == pytest.approx(0.030, abs=2e-4)

@@ -40,8 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--model", required=True, help="model file (TOML): the starting values and the fixed ones")
     p.add_argument("--data", required=True, help="CSV file (t,x or time_s,displacement_m) or paper:table1|table2|all")
     p.add_argument("--free", required=True, help="comma-separated dotted names, e.g. long.alpha,long.tau_x,friction.mu")
-    p.add_argument("--window", help="T0:T1, fit only the points with T0 <= t <= T1 (in the data's time unit; "
-                   "either side may be empty)")
+    p.add_argument("--window", help="T0:T1, fit only the points with T0 <= t <= T1 (in the data's time unit: "
+                   "ms for a time_ms column or --time-unit ms; either side may be empty)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start stage (default 0)")
     p.add_argument("--starts", type=int, default=8, help="number of starting points (default 8)")
     p.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
@@ -85,8 +85,9 @@ def is_pulse_file(spec: str) -> bool:
     return False
 
 
-def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, list[str]]:
-    """A pulse file as fit data, with the notes that go into fit.json's warnings."""
+def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, list[str], float]:
+    """A pulse file as fit data, with the notes that go into fit.json's warnings and the length of the
+    file's time unit in s (``--window`` is in that unit)."""
     from ..pulse import process
     from ..pulse.fitdata import dataset_from_pulse, fit_units
     from ..rheology import check_finite
@@ -111,7 +112,7 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
         notes.append("no vehicle mass was given (--mass, the file or the model's [units]): the SI stiffnesses "
                      "are per kg of vehicle mass.")
     on = args.on or processed.quantity
-    return dataset_from_pulse(processed, on, units), notes
+    return dataset_from_pulse(processed, on, units), notes, 1.0e-3 if pulse.time_unit == "ms" else 1.0
 
 
 def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
@@ -127,8 +128,9 @@ def read_data(spec: str, model: Model, min_rows: int) -> Dataset:
     return load_csv(spec, units=model.units, min_rows=min_rows)
 
 
-def parse_window(text: str, data: Dataset) -> tuple[float, float]:
-    """``T0:T1`` in the data's time unit -> dimensionless (T0, T1)."""
+def parse_window(text: str, data: Dataset, unit_s: float = 1.0) -> tuple[float, float]:
+    """``T0:T1`` in the data's time unit -> dimensionless (T0, T1); ``unit_s`` is that unit in s for SI
+    data (1e-3 for a pulse file whose times are in ms)."""
     from ..errors import InputError
 
     if text.count(":") != 1:
@@ -141,7 +143,7 @@ def parse_window(text: str, data: Dataset) -> tuple[float, float]:
         raise InputError("--window", f"must be T0:T1 with numbers, got {text!r}") from None
     if math.isnan(t0) or math.isnan(t1) or t1 < t0:
         raise InputError("--window", f"must be T0:T1 with T0 <= T1, got {text!r}")
-    scale = data.units.time if data.units else 1.0
+    scale = data.units.time / unit_s if data.units else 1.0
     return (max(t0 / scale, float(data.t[0])), min(t1 / scale, float(data.t[-1])))
 
 
@@ -182,15 +184,16 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--free", "give at least one parameter name")
     bounds = parse_bounds(args.bound)
     notes: list[str] = []
+    window_unit = 1.0  # s, or the dimensionless unit of t,x tables
     csv_flags = any(getattr(args, k, None) is not None for k in ("time_column", "time_unit", "value_column"))
     if not args.data.startswith("paper:") and (csv_flags or is_pulse_file(args.data)):
-        data, notes = read_pulse_data(args, model)
+        data, notes, window_unit = read_pulse_data(args, model)
     else:
         if args.on not in (None, "displacement"):
             raise InputError("--on", f"a t,x or time_s,displacement_m table holds displacement only, not {args.on}")
         data = read_data(args.data, model, min_rows=len(free))
     if args.window:
-        data = data.select(*parse_window(args.window, data))
+        data = data.select(*parse_window(args.window, data, window_unit))
     if len(data) < len(free):
         raise InputError("data", f"{len(data)} rows for {len(free)} free parameters: need at least as many rows",
                          data.source)

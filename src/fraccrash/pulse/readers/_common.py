@@ -76,6 +76,9 @@ class Pulse:
     None for data as measured: such data are never filtered again."""
     metadata: dict = field(default_factory=dict)
     """Everything else the file said, as strings."""
+    time_unit: str = "s"
+    """The unit the file writes its times in (``s`` or ``ms``; :attr:`t` is in s whatever it is): the unit
+    of a user's times about this file, such as ``fit --window``."""
     time_field: str | None = None
     """The field of the file that sets its time axis, and so its ``t = 0`` (a CSV time column, an ISO-MME
     ``Time of first sample`` or time channel), for messages about the file's time zero."""

@@ -141,4 +141,4 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
                  fmt="csv", path=source, channel=raw_header[iv],
                  v0=_metadata_number(meta, "v0_m_s", "m/s", "v0_m_s", source),
                  mass=_metadata_number(meta, "mass_kg", "kg", "mass_kg", source), metadata=meta,
-                 time_field=f"time column {raw_header[it]}")
+                 time_field=f"time column {raw_header[it]}", time_unit="ms" if tfactor == 1.0e-3 else "s")

@@ -265,8 +265,9 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
             raise InputError(where, f"declares {int(declared)} samples but holds {values.size}", source)
     if values.size < 3:
         raise InputError(where, f"at least 3 samples are needed, got {values.size}", source)
+    time_unit = "s"
     if explicit:
-        t = _explicit_time(tree, codes, head, where, values.size, source, single is not None)
+        t, time_unit = _explicit_time(tree, codes, head, where, values.size, source, single is not None)
         dt = check_uniform(t, f"{source} [{where}]")
     else:
         dt = _float(head["sampling interval"], f"{where}: Sampling interval", source)
@@ -290,13 +291,14 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
                  mass=_metadata_number(mme_meta, "mass test object 1", "kg", "Mass test object 1", source),
                  offset_window=window, filter_class=letter, filtered_cfc=cfc,
                  metadata={**mme_meta, **{f"channel.{k}": v for k, v in head.items()}},
+                 time_unit=time_unit,
                  time_field=(f"{where}: time channel {head['reference channel name'].strip()}" if explicit
                              else f"{where}: Time of first sample"))
 
 
 def _explicit_time(tree: _Tree, codes: dict[str, str], head: dict[str, str], where: str, n: int, source: str,
-                   single: bool) -> np.ndarray:
-    """Sample times from the channel's explicit reference (time) channel, in s."""
+                   single: bool) -> tuple[np.ndarray, str]:
+    """Sample times from the channel's explicit reference (time) channel, in s, and its unit."""
     name = head.get("reference channel name")
     if single or _no(name):
         raise InputError(where, "Reference channel is explicit: its time channel "
@@ -315,4 +317,4 @@ def _explicit_time(tree: _Tree, codes: dict[str, str], head: dict[str, str], whe
         raise InputError(tree.label(rel), f"time channel unit must be s or ms, got {unit!r}", source)
     if t.size != n:
         raise InputError(where, f"holds {n} samples but its time channel {name.strip()} holds {t.size}", source)
-    return t * factor
+    return t * factor, "ms" if factor == 1e-3 else "s"
