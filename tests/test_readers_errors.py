@@ -215,3 +215,31 @@ def test_pulse_command_exits_2_and_writes_nothing(tmp_path, capsys, case):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not out.exists()
+
+
+# -- a unit flag that contradicts the unit in the column's name (tester's D6) ---------------------------
+
+@pytest.mark.parametrize("flags,field,needle", [
+    (dict(value_column="accel_g", unit="m/s^2"), "unit", "contradicts the unit 'g'"),
+    (dict(time_column="time_s", time_unit="ms", value_column="accel_g"), "time_unit", "contradicts the unit 's'"),
+])
+def test_a_unit_that_contradicts_the_column_name_is_refused(tmp_path, flags, field, needle):
+    f = _good_csv(tmp_path)
+    with pytest.raises(InputError) as err:
+        read_pulse(f, **flags)
+    assert err.value.field == field and needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_unit_that_agrees_with_the_column_name_is_read(tmp_path):
+    f = _good_csv(tmp_path)
+    p = read_pulse(f, value_column="accel_g", unit="g", time_column="time_s", time_unit="s")
+    assert p.values[N // 2] == pytest.approx(-9.80665, rel=1e-6)  # sin(pi/2) g, in m/s^2
+
+
+def test_pulse_command_names_unit_when_it_contradicts_the_column(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["pulse", str(_good_csv(tmp_path)), "--value-column", "accel_g", "--unit", "m/s^2",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--unit: 'm/s^2' contradicts" in err[0], err
+    assert not out.exists()

@@ -25,6 +25,29 @@ TIME_UNITS = {"s": 1.0, "ms": 1.0e-3}
 """Units accepted by ``time_unit=`` (``--time-unit``): name -> factor to s."""
 
 
+def _unit_in_name(name: str) -> tuple[str, str, float] | None:
+    """(unit text, quantity, factor to SI) of the unit a column name ends in (``accel_g``, ``a_m_s2``,
+    ``v [km/h]``, ``accel (m/s^2)``), or None when the name states no known unit."""
+    from ._common import _UNITS
+
+    s = name.strip()
+    m = re.search(r"[\[(]\s*([^\[\]()]+?)\s*[\])]\s*$", s)
+    candidates = [m.group(1)] if m else []
+    parts = s.split("_")
+    candidates += ["_".join(parts[k:]) for k in range(1, len(parts))]  # accel_m_s2: m_s2, then s2
+    for c in candidates:
+        key = re.sub(r"\s+", "", c).lower()
+        if key in _UNITS:
+            return (c, *_UNITS[key])
+    return None
+
+
+def _time_unit_in_name(name: str) -> str | None:
+    """``s`` or ``ms`` when a time column's name ends in that unit (``time_ms``, ``t [s]``), else None."""
+    m = re.search(r"(?:_|[\[(]\s*)(ms|s)\s*[\])]?\s*$", name.strip().lower())
+    return m.group(1) if m else None
+
+
 def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str | None = None,
              value_column: str | None = None, unit: str | None = None) -> Pulse:
     """Read a CSV pulse (see the module docstring). ``time_column`` with ``time_unit`` (s or ms) and
@@ -81,6 +104,10 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
             if time_unit.strip().lower() not in TIME_UNITS:
                 raise InputError("time_unit", f"must be {' or '.join(TIME_UNITS)}, got {time_unit!r}", source)
             tfactor = TIME_UNITS[time_unit.strip().lower()]
+            named_t = _time_unit_in_name(time_column)
+            if named_t is not None and TIME_UNITS[named_t] != tfactor:
+                raise InputError("time_unit", f"{time_unit!r} contradicts the unit {named_t!r} in the name of "
+                                 f"column {time_column!r}: drop `time_unit` or give the column's unit", source)
     else:
         tcols = [h for h in header if h in CSV_TIME_COLUMNS]
         if len(tcols) != 1:
@@ -103,6 +130,10 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
         else:
             quantity, factor = parse_unit(unit, "unit")
             unit_text = unit
+            named = _unit_in_name(raw_header[header.index(chosen)])
+            if named is not None and named[1:] != (quantity, factor):
+                raise InputError("unit", f"{unit!r} contradicts the unit {named[0]!r} in the name of column "
+                                 f"{value_column!r}: drop `unit` or give the column's unit", source)
     else:
         chosen = None
         for quantity in QUANTITIES:
