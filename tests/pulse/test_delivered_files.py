@@ -157,9 +157,11 @@ def test_dropouts_are_refused_with_their_place(tmp_path):
 def test_csv_with_any_header_through_the_flags():
     p = read_pulse(example_path(), time_column="t_s", time_unit="s", value_column="accel_mps2", unit="m/s^2")
     assert p.quantity == "acceleration" and p.t[0] == pytest.approx(-0.02) and p.dt == pytest.approx(1e-4)
-    g = read_pulse(example_path(), time_column="t_s", time_unit="ms", value_column="accel_mps2", unit="g")
-    np.testing.assert_allclose(g.values, p.values * G0)
-    np.testing.assert_allclose(g.t, p.t * 1e-3)
+    # a flag that contradicts the unit the column's name states is refused, not obeyed (tester's D6)
+    with pytest.raises(InputError, match="time_unit: 'ms' contradicts the unit 's'"):
+        read_pulse(example_path(), time_column="t_s", time_unit="ms", value_column="accel_mps2", unit="m/s^2")
+    with pytest.raises(InputError, match="unit: 'g' contradicts the unit 'mps2'"):
+        read_pulse(example_path(), time_column="t_s", time_unit="s", value_column="accel_mps2", unit="g")
 
 
 def test_pulse_command_on_the_delivered_nhtsa_csv(tmp_path):

@@ -39,7 +39,13 @@ def _unit_in_name(name: str) -> tuple[str, str, float] | None:
         key = re.sub(r"\s+", "", c).lower()
         if key in _UNITS:
             return (c, *_UNITS[key])
+        if key in _NAME_ONLY_UNITS:
+            return (c, *_NAME_ONLY_UNITS[key])
     return None
+
+
+_NAME_ONLY_UNITS = {"mps2": ("acceleration", 1.0), "mps": ("velocity", 1.0)}
+"""Unit spellings seen in column names (the NHTSA CSV's ``accel_mps2``), not accepted as ``unit=``."""
 
 
 def _time_unit_in_name(name: str) -> str | None:
