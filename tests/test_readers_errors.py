@@ -243,3 +243,39 @@ def test_pulse_command_names_unit_when_it_contradicts_the_column(tmp_path, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--unit: 'm/s^2' contradicts" in err[0], err
     assert not out.exists()
+
+
+# -- delimiters and decimal separators (tester's D7) ------------------------------------------------------
+
+def _rows(delim, decimal="."):
+    return "".join(f"{k / FS:.6f}{delim}{-np.sin(k / N * np.pi):.6f}\n".replace(".", decimal) for k in range(N))
+
+
+@pytest.mark.parametrize("delim", [";", "\t"])
+@pytest.mark.parametrize("name", ["p.csv", "p.txt"])
+def test_semicolon_and_tab_delimited_csv_are_read(tmp_path, delim, name):
+    f = tmp_path / name
+    f.write_text(f"# v0_m_s: 15.0\ntime_s{delim}accel_g\n" + _rows(delim))
+    p = read_pulse(f)
+    assert p.fmt == "csv" and p.v0 == 15.0
+    np.testing.assert_allclose(p.values, -np.sin(np.arange(N) / N * np.pi) * 9.80665, atol=1e-5)
+
+
+@pytest.mark.parametrize("delim,field,needle", [
+    (";", "line 2, time_s", "has a decimal comma"),
+    ("\t", "line 2, time_s", "has a decimal comma"),
+    (",", "line 2", "decimal commas?"),
+])
+def test_decimal_commas_are_named(tmp_path, delim, field, needle):
+    f = tmp_path / "p.csv"
+    f.write_text(f"time_s{delim}accel_g\n" + _rows(delim, decimal=","))
+    with pytest.raises(InputError) as err:
+        read_pulse(f)
+    assert err.value.field == field and needle in str(err.value) and "unknown unit" not in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_a_header_mixing_delimiters_is_refused(tmp_path):
+    f = tmp_path / "p.csv"
+    f.write_text("time_s;accel_g,x\n" + _rows(";"))
+    _raises(f, "mixes the delimiters")

@@ -13,7 +13,9 @@ Formats (chosen by :func:`read_pulse` from the path):
   ``velocity_`` or ``displacement_`` in any other unit is an error (an unknown unit is never guessed).
   Any other header is read with ``time_column`` + ``time_unit`` (s or ms) and ``value_column`` + ``unit``
   (``--time-column``, ``--time-unit``, ``--value-column``, ``--unit``). Leading lines starting with
-  ``#`` may carry metadata as ``# key: value``; ``v0_m_s`` and ``mass_kg`` are understood. Time must
+  ``#`` may carry metadata as ``# key: value``; ``v0_m_s`` and ``mass_kg`` are understood. Fields are
+  separated by ``,``, ``;`` or a tab, whichever the header row holds; numbers take decimal points (a
+  decimal comma is an error naming it). Time must
   increase strictly and be uniform (the CFC filter needs a uniform step). Empty or NaN values
   (dropouts) are refused, never filled in.
 * **ISO-MME** (a test folder, its ``.zip`` archive, its ``.mme`` file, or one ``Channel/*.NNN`` data
@@ -59,7 +61,7 @@ def _looks_like_csv(path: Path) -> bool:
     for line in head_lines(path, 200):
         s = line.strip()
         if s and not s.startswith("#"):
-            return "," in s and re.search(r"[A-Za-z_]", s) is not None
+            return any(d in s for d in (",", ";", "\t")) and re.search(r"[A-Za-z_]", s) is not None
     return False
 
 

@@ -25,6 +25,21 @@ TIME_UNITS = {"s": 1.0, "ms": 1.0e-3}
 """Units accepted by ``time_unit=`` (``--time-unit``): name -> factor to s."""
 
 
+CSV_DELIMITERS = (",", ";", "\t")
+"""Field delimiters of CSV pulses, told apart by the header row (which holds exactly one of them)."""
+
+
+def csv_delimiter(header_line: str, source: str = "") -> str:
+    """The field delimiter of a CSV file from its header row: ',', ';' or a tab (',' for one column);
+    InputError when the header holds more than one of them."""
+    found = [d for d in CSV_DELIMITERS if d in header_line]
+    if len(found) > 1:
+        names = {",": "','", ";": "';'", "\t": "tab"}
+        raise InputError("header", f"mixes the delimiters {' and '.join(names[d] for d in found)}: separate the "
+                         "columns with one of them", source)
+    return found[0] if found else ","
+
+
 def _unit_in_name(name: str) -> tuple[str, str, float] | None:
     """(unit text, quantity, factor to SI) of the unit a column name ends in (``accel_g``, ``a_m_s2``,
     ``v [km/h]``, ``accel (m/s^2)``), or None when the name states no known unit."""
@@ -81,7 +96,8 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
         break
     else:
         raise InputError("", "no header row (expected time_s or time_ms and a value column)", source)
-    rows = list(csv.reader(io.StringIO("\n".join(lines[body_start:]))))
+    delim = csv_delimiter(lines[body_start], source)
+    rows = list(csv.reader(io.StringIO("\n".join(lines[body_start:])), delimiter=delim))
     raw_header = [h.strip() for h in rows[0]]
     header = [h.lower() for h in raw_header]
     dup = {h for h in header if h and header.count(h) > 1}
@@ -161,7 +177,15 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
         if not row or all(c.strip() == "" for c in row):
             continue
         if len(row) != len(header):
-            raise InputError(f"line {r}", f"has {len(row)} fields, the header has {len(header)}", source)
+            hint = (" (decimal commas? with ',' between fields the numbers need decimal points)"
+                    if delim == "," and len(row) > len(header) else "")
+            raise InputError(f"line {r}", f"has {len(row)} fields, the header has {len(header)}{hint}", source)
+        if delim != ",":
+            for k in (it, iv):
+                if "," in row[k]:
+                    raise InputError(f"line {r}, {raw_header[k]}", f"{row[k].strip()!r} has a decimal comma: write "
+                                     "decimal points (a comma may also group thousands, so it is never guessed)",
+                                     source)
         tv.append(_float(row[it], f"line {r}, {raw_header[it]}", source))
         cell = row[iv].strip()
         if cell.lower() in ("", "nan", "-nan", "na", "null", "inf", "-inf"):
