@@ -270,3 +270,22 @@ def test_series_values_are_model_series_values_and_its_result_is_simulates(quant
         assert res.stepping.rtol == model.simulation.rtol
     with pytest.raises(InputError, match="quantity"):
         series_values(two_rod_model(False), t, "jerk")
+
+
+def test_a_parameter_the_data_cannot_determine_has_no_standard_error(tmp_path, capsys):
+    """Tester's D8: friction.mu with data that end before the friction acts (it acts from the end of the
+    approach, t_m ~ 0.08) got stderr 0.0 and ci95 [mu, mu]. The independent reference (hybrid ODE) shows
+    that mu does not change those data at all; its standard error is then NaN (null in fit.json), while
+    long.tau_x keeps a finite one."""
+    truth = two_rod_model(True).with_values(TRUTH)
+    t = np.linspace(0.005, 0.05, 20)
+    x = {mu: reference_solution(_rods(truth), mu, truth.friction.active, 0.06, t_eval=t).x for mu in (0.5, 6.0)}
+    np.testing.assert_array_equal(x[0.5], x[6.0])  # mu is invisible in these data
+    data = _noisy(t, x[6.0], 5)
+    r = fit(truth.with_values({"long.tau_x": 70.0}), data, ["long.tau_x", "friction.mu"], seed=0, starts=2)
+    assert math.isnan(r.stderr["friction.mu"]) and all(math.isnan(v) for v in r.ci95["friction.mu"])
+    assert math.isfinite(r.stderr["long.tau_x"]) and r.stderr["long.tau_x"] > 0
+    assert any("rank-deficient" in w and "friction.mu undetermined" in w for w in r.warnings)
+    doc = r.as_dict()
+    assert doc["stderr"]["friction.mu"] is None and doc["ci95"]["friction.mu"] == [None, None]
+    json.dumps(doc, allow_nan=False)

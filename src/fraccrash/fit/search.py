@@ -168,8 +168,9 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     informative = int(np.count_nonzero(data.t > 0))
     dof = informative - p
     warnings: list[str] = []
-    cov = _covariance(Jn, sse, dof, warnings, data)
-    se = np.sqrt(np.clip(np.diag(cov), 0, None)) if cov is not None else np.full(p, math.nan)
+    cov = _covariance(Jn, sse, dof, warnings, data, space.free)
+    with np.errstate(invalid="ignore"):
+        se = np.sqrt(np.clip(np.diag(cov), 0, None)) if cov is not None else np.full(p, math.nan)
     tq = float(stats.t.ppf(0.975, dof)) if dof > 0 else math.nan
     names = space.free
     with np.errstate(invalid="ignore", divide="ignore"):

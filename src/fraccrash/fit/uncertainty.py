@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from scipy import optimize, stats
@@ -14,6 +15,11 @@ from .space import RATIO_MAX, _Space
 
 PROFILE_THRESHOLD = float(stats.chi2.ppf(0.95, 1))
 """Likelihood-ratio threshold of a 95% profile interval, chi2_1(0.95) = 3.84."""
+NULL_SPACE_RTOL = 1e-10
+"""A singular value of the Jacobian at most this fraction of the largest spans a direction that does not
+change the fit (the Jacobian's null space)."""
+NULL_COMPONENT_TOL = 1e-6
+"""A parameter whose component along a null direction exceeds this is undetermined: NaN standard error."""
 
 def _jacobian(fun, theta, lo, hi, f0) -> np.ndarray:
     """Central differences in the coordinates (one-sided at a bound)."""
@@ -32,7 +38,8 @@ def _jacobian(fun, theta, lo, hi, f0) -> np.ndarray:
     return J
 
 
-def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: Dataset) -> np.ndarray | None:
+def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: Dataset,
+                names: Sequence[str] | None = None) -> np.ndarray | None:
     if np.any(data.t <= 0):
         warnings.append("the data point at t = 0 is fixed by the initial condition x(0) = 0 (eq. 9) and carries "
                         "no information about the parameters; it is not counted in the degrees of freedom.")
@@ -41,11 +48,20 @@ def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: 
                         f"uncertainty can be estimated.")
         return None
     JtJ = J.T @ J
-    s = np.linalg.svd(J, compute_uv=False)
-    if s.size == 0 or s[-1] <= 1e-10 * s[0]:
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    cov = sse / dof * np.linalg.pinv(JtJ, rcond=1e-15)
+    if s.size == 0 or s[-1] <= NULL_SPACE_RTOL * s[0]:
+        # a parameter with a component along a null direction of J can move without changing the fit: the
+        # pseudo-inverse would give it a variance of 0 (stderr 0, ci95 [p, p]); it has none, so NaN
+        null = s <= NULL_SPACE_RTOL * s[0] if s.size and s[0] > 0 else np.ones(s.size, dtype=bool)
+        undetermined = np.any(np.abs(vt[null]) > NULL_COMPONENT_TOL, axis=0)
+        cov[undetermined, :] = math.nan
+        cov[:, undetermined] = math.nan
+        which = (f" ({', '.join(n for n, u in zip(names, undetermined) if u)} undetermined: standard error and "
+                 "interval null)" if names is not None and undetermined.any() else "")
         warnings.append("the Jacobian is (nearly) rank-deficient: some parameter combination does not change the "
-                        "fit at all (not identifiable); standard errors are unreliable.")
-    return sse / dof * np.linalg.pinv(JtJ, rcond=1e-15)
+                        f"fit at all (not identifiable); standard errors are unreliable{which}.")
+    return cov
 
 
 def _bound_warnings(space: _Space, theta: np.ndarray, warnings: list[str]) -> None:
