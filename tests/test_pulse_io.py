@@ -342,3 +342,25 @@ def test_fit_takes_a_t_x_table_with_a_byte_order_mark_for_a_table(tmp_path):
     path = tmp_path / "tx.csv"
     path.write_bytes(BOM + b"t,x\n0,0\n0.1,0.1\n")
     assert not is_pulse_file(str(path))
+
+
+def test_a_record_starting_after_time_zero_is_warned_about(tmp_path, capsys):
+    """Tester's D5: a record that starts 5 ms after the file's t = 0 (first contact) was re-zeroed at its
+    first sample without a word."""
+    t = np.arange(0.005, 0.2, 1 / FS)
+    path = _csv(tmp_path / "late.csv", ["time_s", "accel_m_s2"], zip(t, _half_sine(t - 0.005)),
+                comments=["v0_m_s: 15.28"])
+    pp = process(read_pulse(path))
+    assert pp.t0_file == pytest.approx(0.005) and len(pp.warnings) == 1
+    assert "starts 5 ms after the file's time zero" in pp.warnings[0]
+    assert process(read_pulse(path), t0=0.005).warnings == ()  # a given t0 is what the user says
+    out = tmp_path / "out"
+    assert main(["pulse", str(path), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "fraccrash: warning: the record starts 5 ms after" in err
+    info = json.loads((out / "processing.json").read_text())
+    assert info["processing_warnings"] == list(pp.warnings)
+    # an ordinary record (t = 0 inside it) has none
+    t = np.arange(-0.02, 0.2, 1 / FS)
+    ok = _csv(tmp_path / "ok.csv", ["time_s", "accel_m_s2"], zip(t, _half_sine(t)), comments=["v0_m_s: 15.28"])
+    assert process(read_pulse(ok)).warnings == ()

@@ -107,7 +107,7 @@ def read_pulse_data(args: argparse.Namespace, model: Model) -> tuple[Dataset, li
     processed = process(pulse, cfc=cfc, v0=v0)
     mass = None if args.mass is None else check_finite("--mass", args.mass)
     units = fit_units(processed, model.units, mass)
-    notes = []
+    notes = list(processed.warnings)
     if model.units is None and mass is None and processed.mass is None:
         notes.append("no vehicle mass was given (--mass, the file or the model's [units]): the SI stiffnesses "
                      "are per kg of vehicle mass.")

@@ -96,7 +96,7 @@ def processing_info(pulse, processed, metrics, mass_given: bool) -> dict:
             "filter_class": processed.filter_class, "t0_file_s": processed.t0_file, "offset_si": processed.offset,
             "offset_samples": processed.offset_samples, "v0_source": processed.v0_source,
             "mass_source": "argument" if mass_given else ("file" if pulse.mass is not None else None),
-            **metrics.details()}
+            "processing_warnings": list(processed.warnings), **metrics.details()}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
              "pulse.png": figure_bytes(pulse_figure(processed, metrics, title=title)),
              "force_crush.png": figure_bytes(force_crush_figure(processed, metrics, title=title))}
     names = write_outputs(out, files, OUTPUTS)
-    for line in metrics.warnings():
+    for line in (*processed.warnings, *metrics.warnings()):
         print(f"fraccrash: warning: {line}", file=sys.stderr)
     wrote("pulse", names, out)
     return 0

@@ -191,6 +191,8 @@ class ProcessedPulse:
     """Whether the CFC filter was applied here (False: unfiltered, or the channel came filtered)."""
     filter_class: str | None = None
     """The channel's ISO-MME filter class, when the file gives one."""
+    warnings: tuple[str, ...] = ()
+    """What the rules had to assume (one sentence each), e.g. a record that starts after the file's t = 0."""
 
     def after_contact(self) -> slice:
         """The slice of the arrays from first contact on."""
@@ -312,6 +314,11 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
         t0 = 0.0
     else:
         t0 = float(t[0])
+    notes = []
+    if not t0_given and t[0] > 0.5 * dt:
+        notes.append(f"the record starts {1e3 * t[0]:.4g} ms after the file's time zero (first contact): its first "
+                     "sample is taken as first contact, so the start of the impact may be missing and there is no "
+                     "pre-impact window for the zero offset")
     i0 = int(np.clip(np.rint((t0 - t[0]) / dt), 0, n - 1))
     if i0 >= n - 2:
         raise InputError("data", "fewer than 3 samples after first contact")
@@ -392,4 +399,4 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
                           cfc=None if cfc is None else int(cfc), t0_file=float(t0),
                           offset=offset, offset_samples=int(pre.sum()) if pulse.quantity == "acceleration" else 0,
                           mass=pulse.mass, source=pulse.describe(), cfc_applied=apply,
-                          filter_class=getattr(pulse, "filter_class", None))
+                          filter_class=getattr(pulse, "filter_class", None), warnings=tuple(notes))
