@@ -390,9 +390,10 @@ class SimulationResult:
     """Steps in which the Coulomb force changed direction (the block reversed inside the step, ``gl``): there
     ``friction`` is the step's mean friction (``RawTrajectory.friction_switch``)."""
     warnings: tuple[str, ...] = ()
-    """What the run's settings leave uncertain, each a sentence (not a violated invariant): a fixed step that
-    does not resolve a contact (:func:`fraccrash.simulate.unresolved_contact`). In summary.json; the CLI prints
-    them."""
+    """Remarks on the run that are not violated invariants, each a sentence: a fixed step that does not resolve
+    a contact (:func:`fraccrash.simulate.unresolved_contact`), a rod that will touch the wall again after the
+    impact's end, where the run stops (:func:`fraccrash.simulate.recontact_after_end`). In summary.json; the
+    CLI prints them."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "a", np.asarray(self.a) + 0.0)  # no "-0" in outputs

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 from .errors import InputError
 from .events import Event, EventKind, classify
 from .model import Model, check_settings, check_tolerances
@@ -136,6 +138,70 @@ def unresolved_contact(model: Model, events: Sequence[Event], dt: float) -> str 
             f"error-controlled steps (rtol, scheme pt2)")
 
 
+def recontact_after_end(model: Model, raw: RawTrajectory) -> str | None:
+    """The warning a run gets when a rod will touch the wall again after the impact has ended.
+
+    The run stops at the end of the impact, T_f as the paper defines it (section 4: "either contact forces or
+    the velocity of the block becomes zero"), and the model's motion after it is not followed. A separated
+    rod recovers towards its free length (its compression relaxes to its plastic set p, 0 without a slider):
+    its free end comes back to x = reference + p (the reference: its gap, or x where it engaged at its
+    ``engage_time``). If the block comes to rest beyond that (x_rest > reference + p) the rod must touch the
+    wall again: after a capture x_rest is where the block stands; after a separation with friction on (μ > 0)
+    the block slides to rest at x_rest = x - v^2 / (2 μ). Without friction a separated block leaves for good.
+
+    Parameters
+    ----------
+    model
+        The model that was run.
+    raw
+        The run (:class:`~fraccrash.schemes.RawTrajectory`): events, final state, plastic sets.
+
+    Returns
+    -------
+    str or None
+        One sentence naming the rods and where the block comes to rest; None when no rod can come back.
+    """
+    kinds = [e.kind for e in raw.events]
+    if EventKind.IMPACT_END not in kinds:
+        return None
+    x, v = float(raw.x[-1]), float(raw.v[-1])
+    mu = model.friction.mu
+    on = mu > 0.0 and (model.friction.active == "always" or
+                       (model.friction.active == "after-approach" and EventKind.APPROACH_END in kinds))
+    captured = EventKind.CAPTURE in kinds
+    if captured:
+        x_rest = x
+    elif on and v < 0.0:
+        x_rest = x - v * v / (2.0 * mu)
+    else:
+        return None
+    touching: set[str] = set()
+    contact_x: dict[str, float] = {}
+    for ev in raw.events:
+        if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
+            touching.add(ev.rod)
+            contact_x.setdefault(ev.rod, float(np.interp(ev.t, raw.t, raw.x)))
+        elif ev.kind is EventKind.SEPARATION:
+            touching.discard(ev.rod)
+    back = []
+    for i, rod in enumerate(model.rods):
+        if rod.name in touching or rod.name not in contact_x:
+            continue
+        ref = rod.gap if rod.gap is not None else contact_x[rod.name]
+        p = 0.0 if raw.plastic is None else float(raw.plastic[i][-1])
+        if x_rest > ref + p:
+            back.append(f"{rod.name} (free end back at x = {ref + p:.6g})")
+    if not back:
+        return None
+    t_end = float(raw.t[-1])
+    how = (f"the block is captured at x = {x_rest:.6g}" if captured else
+           f"friction stops the block at x = {x_rest:.6g} after it")
+    return (f"the impact ended at t = {t_end:.6g} ({'capture' if captured else 'separation'}; the run stops at T_f as "
+            f"the paper defines it) but the model's motion goes on: {how}, and rod{'s' if len(back) > 1 else ''} "
+            f"{', '.join(back)}, recovering towards {'their' if len(back) > 1 else 'its'} free length, will touch "
+            f"the wall again")
+
+
 def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
                 tols: tuple[float, float] | None) -> SimulationResult:
     """The :class:`SimulationResult` of a run of :func:`run_checked`."""
@@ -147,7 +213,7 @@ def make_result(model: Model, method: Scheme, raw: RawTrajectory, run_dt: float,
                         error_estimate=raw.error_estimate)
     names = tuple(r.name for r in model.rods)
     unresolved = None if tols is not None else unresolved_contact(model, raw.events, run_dt)
-    warnings = () if unresolved is None else (unresolved,)
+    warnings = tuple(w for w in (unresolved, recontact_after_end(model, raw)) if w is not None)
     return SimulationResult(scheme=method.name, dt=run_dt, t=raw.t, x=raw.x, v=raw.v, a=raw.a,
                             forces={n: raw.forces[i] for i, n in enumerate(names)}, friction=raw.friction,
                             phase=phase_labels(raw.phase), events=raw.events,
