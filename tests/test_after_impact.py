@@ -54,10 +54,10 @@ def test_no_warning_while_the_impact_goes_on():
 
 
 def test_randomized_warning_iff_the_reference_touches_again():
-    """Random alpha = 1 models (1-3 rods, friction after the approach or always, seed 7): the warning is given
+    """Random alpha = 1 models (1-3 rods, friction after the approach or always, seed 4): the warning is given
     exactly where the hybrid ODE, followed past the impact's end, re-contacts (79 of 79 in a wider draw, tau_x up
     to 100 followed to t = 500, while this was written; 14 of them warned). Here tau_x <= 3, followed to t = 20."""
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(4)
     seen = warned = 0
     for k in range(8):
         rods, gap = [], 0.0
