@@ -30,6 +30,8 @@ _TOP = {"simulation", "rods", "friction", "units"}
 _SIM = {"t_end": True, "dt": True, "scheme": False, "rtol": False, "atol": False}
 _ROD_COMMON = ("name", "alpha", "tau_x", "tau_f")
 _FRICTION = {"mu": True, "active": False}
+MAX_MODEL_BYTES = 1_000_000
+"""The largest model file read (a model of 200 rods is ~30 kB): anything larger is refused unread."""
 _UNITS = {"system": True, "mass": True, "v0": True, "g": False}
 
 
@@ -48,7 +50,15 @@ def load_model(path: str | Path) -> Model:
     """
     path = Path(path)
     source = str(path)
+    if str(path) in ("", "."):
+        raise InputError("", "no model file given (an empty path)", "model file")
     try:
+        # a model file is a small regular file: a device or FIFO (/dev/zero) would be read without end
+        if path.exists() and not path.is_dir() and not path.is_file():
+            raise InputError("", "not a regular file (a device, FIFO or socket)", source)
+        if path.is_file() and path.stat().st_size > MAX_MODEL_BYTES:
+            raise InputError("", f"{path.stat().st_size:,} bytes: a model file is at most {MAX_MODEL_BYTES:,} bytes "
+                             "(is this the right file?)", source)
         # utf-8-sig: a byte-order mark (as some Windows editors write) is accepted and dropped
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
@@ -107,8 +117,10 @@ def model_from_dict(data: dict[str, Any], name: str = "model") -> Model:
     else:
         if not isinstance(fr_t, dict):
             raise InputError("friction", "must be a table ([friction])")
-        _check_keys("friction", fr_t, _FRICTION)
-        friction = Friction(mu=_num("friction.mu", fr_t["mu"]), active=fr_t.get("active", "after-approach"))
+        active = fr_t.get("active", "after-approach")
+        # mu is required unless the friction never acts (then it may be left out, or given as 0)
+        _check_keys("friction", fr_t, _FRICTION if active != "never" else {**_FRICTION, "mu": False})
+        friction = Friction(mu=_num("friction.mu", fr_t.get("mu", 0.0)), active=active)
         if friction.active == "never" and friction.mu != 0:
             raise InputError("friction.mu", f"has no effect with active = \"never\" (got mu = {friction.mu:g}): "
                              "set active to after-approach or always, or remove the [friction] table")

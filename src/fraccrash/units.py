@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .errors import InputError
 from .rheology import check_finite
 
@@ -30,6 +32,15 @@ class SIUnits:
             value = check_finite(f"units.{name}", getattr(self, name))
             if value <= 0:
                 raise InputError(f"units.{name}", f"must be > 0, got {value:g}")
+        # the scales (time v0/g, length v0^2/g, force m g, stiffness m g^2/v0^2) must be finite, non-zero numbers
+        with np.errstate(all="ignore"):
+            scales = np.array([self.v0, self.g, self.mass], dtype=float)
+            derived = np.array([scales[0] / scales[1], scales[0] ** 2 / scales[1], scales[2] * scales[1],
+                                scales[2] * scales[1] ** 2 / scales[0] ** 2])
+        if not (np.all(np.isfinite(derived)) and np.all(derived > 0)):
+            raise InputError("units.v0" if not 1e-100 < self.v0 < 1e100 else "units.g" if not 1e-100 < self.g < 1e100
+                             else "units.mass", f"mass = {self.mass:g} kg, v0 = {self.v0:g} m/s and g = {self.g:g} "
+                             "m/s^2 give a time, length, force or stiffness scale that is 0 or overflows")
 
     @property
     def time(self) -> float:

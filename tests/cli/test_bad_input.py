@@ -370,3 +370,63 @@ def test_an_unknown_scheme_names_the_flag(tmp_path, capsys, command):
     argv = commands(tmp_path)[command]
     flag = "--schemes" if command == "compare" else "--scheme"
     expect_refusal([*argv, flag, "rk4", "--out", tmp_path / "o"], capsys, f"{flag}: unknown scheme 'rk4'")
+
+
+# -- found by a tester on inputs no case above held (stop 16) -------------------------------------------------
+SI_HEAD = """
+[units]
+system = "SI"
+mass = 1000.0
+v0 = {v0}
+g = {g}
+
+[simulation]
+t_end = 0.15
+dt = 1e-4
+
+[[rods]]
+name = "long"
+alpha = 0.5
+tau_x = 1.0
+tau_f = 0.1
+stiffness = 1e5
+gap = 0.0
+"""
+
+
+@pytest.mark.parametrize("v0, g, field", [(1e-200, 9.81, "units.v0"), (1e-300, 9.81, "units.v0"),
+                                          (1e200, 9.81, "units.v0"), (9.7, 1e300, "units.g"),
+                                          (9.7, 1e-300, "units.g")])
+def test_si_scales_that_vanish_or_overflow_are_refused(tmp_path, capsys, v0, g, field):
+    f = write(tmp_path, "m.toml", SI_HEAD.format(v0=v0, g=g))
+    expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, field, "overflows")
+
+
+def test_a_device_or_an_empty_path_is_not_read_as_a_model_file(tmp_path, capsys):
+    expect_refusal(["simulate", "/dev/zero", "--out", tmp_path / "o"], capsys, "/dev/zero", "not a regular file")
+    expect_refusal(["simulate", "", "--out", tmp_path / "o"], capsys, "empty path")
+    big = write(tmp_path, "big.toml", "# " + "x" * 1_100_000 + "\n")
+    expect_refusal(["simulate", big, "--out", tmp_path / "o"], capsys, "big.toml", "at most")
+
+
+def test_friction_that_never_acts_needs_no_mu(tmp_path, capsys):
+    f = write(tmp_path, "m.toml", NO_FRICTION + '\n[friction]\nactive = "never"\n')
+    assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 0
+    g = write(tmp_path, "g.toml", NO_FRICTION + '\n[friction]\nactive = "never"\nmu = 1.0\n')
+    expect_refusal(["simulate", g, "--out", tmp_path / "o2"], capsys, "friction.mu", "no effect")
+
+
+@pytest.mark.parametrize("scale", [1e20, 1e300])
+def test_a_pulse_that_rebounds_faster_than_it_hit_is_refused(tmp_path, capsys, scale):
+    """A rebound above v0 (restitution > 1) creates energy: the unit or scale is wrong (it divided by zero in
+    the OLC before)."""
+    pulse = write(tmp_path, "p.csv", "time_s,accel_m_s2\n" + "".join(
+        f"{k * 1e-4:.4f},{-200 * scale * np.sin(np.pi * k / 800) if k < 800 else 0.0:.6g}\n" for k in range(1200)))
+    expect_refusal(["pulse", pulse, "--v0", "10", "--out", tmp_path / "o"], capsys, "--unit", "faster than the impact")
+
+
+def test_an_atlas_over_three_hundred_decades_draws(tmp_path, capsys):
+    """Its cells' outer edges (1e-450, 1e450) were 0 and inf: a traceback after atlas.csv was written."""
+    code = main(["atlas", str(TWO_ROD), "--vary", "long.eps=1e-300:1e300:3", "--log", "long.eps", "--dt", "1e-3",
+                 "--no-progress", "--out", str(tmp_path / "o")])
+    assert code == 0 and (tmp_path / "o" / "atlas.png").stat().st_size > 1000

@@ -45,9 +45,17 @@ def _edges(axis: Axis) -> np.ndarray:
     if axis.log:
         lv = np.log(v)
         mid = 0.5 * (lv[1:] + lv[:-1])
-        return np.exp(np.concatenate([[lv[0] - (mid[0] - lv[0])], mid, [lv[-1] + (lv[-1] - mid[-1])]]))
-    mid = 0.5 * (v[1:] + v[:-1])
-    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+        # the outer edges half a cell beyond the range, kept inside the doubles (an axis from 1e-300 to 1e300
+        # put them at 1e-450 and 1e450: 0 and inf, which the plot refuses)
+        edges = np.concatenate([[lv[0] - (mid[0] - lv[0])], mid, [lv[-1] + (lv[-1] - mid[-1])]])
+        return np.exp(np.clip(edges, _LOG_TINY, _LOG_HUGE))
+    mid = 0.5 * v[1:] + 0.5 * v[:-1]
+    edges = np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+    return np.clip(np.nan_to_num(edges, nan=0.0), -_HUGE, _HUGE)
+
+
+_HUGE = 1e250   # well inside the doubles: log-axis ticks go decades past the edges, overflowing near 1e308
+_LOG_TINY, _LOG_HUGE = np.log(1.0 / _HUGE), np.log(_HUGE)
 
 
 def _label(axis: Axis) -> str:

@@ -388,6 +388,13 @@ def process(pulse: Pulse, *, cfc: int | str | None = AUTO, v0: float | None = No
         a = np.gradient(v, dt)
     else:  # pragma: no cover - readers only produce the three quantities
         raise InputError("quantity", f"unknown quantity {pulse.quantity!r}")
+    # a barrier impact cannot give back more speed than it took: a rebound faster than v0 (restitution > 1)
+    # would create energy, so the channel's unit or scale is wrong (m/s^2 read as g, say)
+    v_min = float(np.min(v[j0:]))
+    if not math.isfinite(v_min) or v_min < -v0 * (1.0 + 1e-6):
+        raise InputError("unit", f"the {pulse.quantity} integrates to a rebound of {-v_min:.4g} m/s, faster than the "
+                         f"impact speed v0 = {v0:.4g} m/s (restitution > 1 creates energy): check the channel's unit "
+                         f"and scale", pulse.describe())
     crush = np.where(tt < 0, 0.0, crush)
     frozen = []
     for arr in (tt, a, v, crush, raw):
