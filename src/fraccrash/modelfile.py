@@ -5,7 +5,7 @@ Schema (dimensionless unless ``[units] system = "SI"``)::
     [simulation]            t_end (required), dt (required), scheme (optional)
     [[rods]]                name, alpha, tau_x, tau_f, eps, and exactly one of gap / engage_time;
                             optional yield_force and hardening (a plastic slider)
-    [friction]              mu (required in the table), active = "after-approach" | "always" | "never"
+    [friction]              mu (required unless active = "never"), active = "after-approach" | "always" | "never"
     [units]                 system = "SI", mass [kg], v0 [m/s], g [m/s^2] (default 9.81)
 
 In SI files a rod gives ``stiffness`` (N/m) instead of ``eps``, tau_x and tau_f are in s^alpha, t_end,
