@@ -143,3 +143,14 @@ def test_with_values_validates_and_switches_the_engagement_rule():
         m.with_values({"friction.mu": -1.0})
     with pytest.raises(InputError, match="^c.alpha: no rod 'c'"):
         m.with_values({"c.alpha": 0.5})
+
+
+def test_a_value_just_past_its_bound_does_not_look_inside_it():
+    """alpha = 1.0000001 said "got 1" (6 digits): the message shows as many digits as tell the two apart."""
+    with pytest.raises(InputError, match=r"^r.alpha: must be in \(0, 1\], got 1.0000001$"):
+        Rod("r", 1.0000001, 2.0, 0.1, 1.0, gap=0.0)
+    with pytest.raises(InputError, match=r"got tau_f=2.0000001 >= tau_x=2$"):
+        Rod("r", 0.5, 2.0, 2.0000001, 1.0, gap=0.0)
+    m = Model(rods=(rod("a"), rod("b", engage_time=0.1000000001)))
+    with pytest.raises(InputError, match=r"got 0.1000000001 >= 0.1$"):
+        m.check_engagement(0.1)

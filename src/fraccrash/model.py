@@ -18,7 +18,7 @@ import re
 from dataclasses import dataclass, field
 
 from .errors import InputError
-from .rheology import ZenerLaw, check_finite, validate_law
+from .rheology import ZenerLaw, check_finite, distinct, validate_law
 from .units import SIUnits
 
 FRICTION_MODES = ("after-approach", "always", "never")
@@ -214,8 +214,8 @@ class Model:
         ts, unit = (self.units.time, " s") if self.units is not None else (1.0, "")
         for r in self.rods:
             if r.engage_time is not None and r.engage_time >= t_end:
-                raise InputError(f"{r.name}.engage_time", f"must be < {field}, got {r.engage_time * ts:g}{unit} >= "
-                                 f"{t_end * ts:g}{unit}")
+                shown_e, shown_t = distinct(r.engage_time * ts, t_end * ts)
+                raise InputError(f"{r.name}.engage_time", f"must be < {field}, got {shown_e}{unit} >= {shown_t}{unit}")
 
     def rod(self, name: str) -> Rod:
         """The rod called ``name``."""

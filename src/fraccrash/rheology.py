@@ -28,6 +28,17 @@ def check_finite(field: str, value: object) -> float:
     return value
 
 
+def distinct(value: float, bound: float) -> tuple[str, str]:
+    """``value`` and the ``bound`` it breaks as an error message shows them: with 6 significant digits, or as
+    many more as it takes for two different numbers not to look alike (alpha = 1.0000001 against the bound
+    1 showed "got 1")."""
+    for digits in range(6, 18):
+        a, b = f"{float(value):.{digits}g}", f"{float(bound):.{digits}g}"
+        if a != b or float(value) == float(bound):
+            return a, b
+    return repr(float(value)), repr(float(bound))
+
+
 @dataclass(frozen=True)
 class ZenerLaw:
     """Fractional Zener law, eq. (8), in dimensionless form."""
@@ -68,13 +79,14 @@ def validate_law(alpha: float, tau_x: float, tau_f: float, eps: float, prefix: s
     tau_f = check_finite(f"{p}tau_f", tau_f)
     eps = check_finite(f"{p}{stiffness_field}", eps)
     if not 0.0 < alpha <= 1.0:
-        raise InputError(f"{p}alpha", f"must be in (0, 1], got {alpha:g}")
+        raise InputError(f"{p}alpha", f"must be in (0, 1], got {distinct(alpha, 1.0 if alpha > 0.5 else 0.0)[0]}")
     if tau_f < 0.0:
-        raise InputError(f"{p}tau_f", f"must be >= 0 (eq. 5), got {tau_f:g}")
+        raise InputError(f"{p}tau_f", f"must be >= 0 (eq. 5), got {distinct(tau_f, 0.0)[0]}")
     if not tau_x > tau_f:
-        raise InputError(f"{p}tau_f", f"must be < tau_x (eq. 5: tau_x > tau_f), got tau_f={tau_f:g} >= tau_x={tau_x:g}")
+        shown_f, shown_x = distinct(tau_f, tau_x)
+        raise InputError(f"{p}tau_f", f"must be < tau_x (eq. 5: tau_x > tau_f), got tau_f={shown_f} >= tau_x={shown_x}")
     if not eps > 0.0:
-        raise InputError(f"{p}{stiffness_field}", f"must be > 0 (eq. 5), got {eps:g}")
+        raise InputError(f"{p}{stiffness_field}", f"must be > 0 (eq. 5), got {distinct(eps, 0.0)[0]}")
 
 
 def contact_frequency(laws) -> float:
