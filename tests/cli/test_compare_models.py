@@ -87,7 +87,11 @@ def test_progress_line_per_fit(tmp_path, capsys):
 ])
 def test_bad_input_exits_2(tmp_path, capsys, args, message):
     out = tmp_path / "out"
-    argv = ["compare-models", "--data", str(example_path()), "--out", str(out), *FLAGS, *args]
+    flags = list(FLAGS)
+    if args[0] in flags:   # an option is given once (a second one is refused)
+        k = flags.index(args[0])
+        flags = flags[:k] + flags[k + 2:]
+    argv = ["compare-models", "--data", str(example_path()), "--out", str(out), *flags, *args]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err

@@ -51,7 +51,28 @@ def flag_message(exc) -> str:
     return " ".join(text.split())
 
 
+class _StoreOnce(argparse._StoreAction):
+    """An option that takes one value refuses a second one (argparse keeps the last silently: ``--dt 1e-4
+    --dt 1e-3`` ran at 1e-3)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.given = False
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        if option_string is not None:
+            if self.given:
+                parser.error(f"{'/'.join(self.option_strings)}: given twice (give it once)")
+            self.given = True
+        super().__call__(parser, namespace, values, option_string)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
+
     def error(self, message: str) -> None:  # argparse's own usage errors: one line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 

@@ -160,6 +160,8 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
             lo, hi = (float(v) for v in rng.split(":"))
         except ValueError:
             raise InputError("--bound", f"must be NAME=LO:HI with numbers, got {item!r}") from None
+        if name.strip() in out:
+            raise InputError("--bound", f"{name.strip()} given twice (give one range)")
         out[name.strip()] = (lo, hi)
     return out
 
@@ -191,6 +193,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.on not in (None, "displacement"):
             raise InputError("--on", f"a t,x or time_s,displacement_m table holds displacement only, not {args.on}")
+        # the pulse-only options have no effect on a table: given, they are an error, not ignored
+        for key, flag in (("cfc", "--cfc"), ("v0", "--v0"), ("mass", "--mass"), ("channel", "--channel"),
+                          ("unit", "--unit")):
+            if getattr(args, key) is not None and not (key == "cfc" and args.cfc == "auto"):
+                raise InputError(flag, f"has no effect: --data {args.data} is a displacement table, not a crash pulse")
         data = read_data(args.data, model, min_rows=len(free))
     if args.window:
         data = data.select(*parse_window(args.window, data, window_unit))

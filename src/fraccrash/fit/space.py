@@ -99,6 +99,8 @@ class _Space:
                 raise InputError("bounds", f"{name}: alpha bounds must lie in (0, 1]")
             if key in ("mu", "gap", "engage_time", "hardening") and lo < 0:
                 raise InputError("bounds", f"{name}: must be >= 0")
+            if key in ("tau_x", "eps", "yield_force") and name in user and lo <= 0:
+                raise InputError("bounds", f"{name}: must be > 0, got {lo:g}:{hi:g}")   # before any raise of lo
             if key == "tau_x" and f"{owner}.tau_f" not in seen:
                 lo = max(lo, model.value(f"{owner}.tau_f") / RATIO_MAX)
                 if not lo < hi:
