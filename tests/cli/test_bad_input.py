@@ -153,6 +153,9 @@ def test_negative_seed(tmp_path, capsys, command, flag):
 def test_counts_must_be_positive(tmp_path, capsys, flag, value):
     command = {"--starts": "fit", "--jobs": "reproduce"}.get(flag, "atlas")
     argv = commands(tmp_path)[command]
+    if flag in argv:   # an option is given once (a second one is refused)
+        k = argv.index(flag)
+        argv = argv[:k] + argv[k + 2:]
     expect_refusal([*argv, flag, value, "--out", tmp_path / "o"], capsys, flag, ">= 1")
 
 
@@ -430,3 +433,48 @@ def test_an_atlas_over_three_hundred_decades_draws(tmp_path, capsys):
     code = main(["atlas", str(TWO_ROD), "--vary", "long.eps=1e-300:1e300:3", "--log", "long.eps", "--dt", "1e-3",
                  "--no-progress", "--out", str(tmp_path / "o")])
     assert code == 0 and (tmp_path / "o" / "atlas.png").stat().st_size > 1000
+
+
+def test_an_option_given_twice_is_refused(tmp_path, capsys):
+    """argparse kept the last of two values silently (--dt 1e-4 --dt 1e-3 ran at 1e-3)."""
+    expect_refusal(["simulate", ONE_ROD, "--dt", "1e-4", "--dt", "1e-3", "--out", tmp_path / "o"], capsys,
+                   "--dt", "given twice")
+    fit = ["fit", "--model", ONE_ROD, "--data", "paper:table1", "--free", "rod.tau_x", "--out", tmp_path / "o"]
+    expect_refusal(fit + ["--bound", "rod.tau_x=1:100", "--bound", "rod.tau_x=2:50"], capsys, "--bound", "twice")
+    expect_refusal(["atlas", TWO_ROD, "--vary", "long.eps=1:2:2", "--log", "long.eps", "--log", "long.eps",
+                    "--out", tmp_path / "o"], capsys, "--log", "twice")
+
+
+def test_a_negative_bound_of_a_positive_parameter_is_refused_not_raised(tmp_path, capsys):
+    expect_refusal(["fit", "--model", ONE_ROD, "--data", "paper:table1", "--free", "rod.tau_x", "--bound",
+                    "rod.tau_x=-1:100", "--out", tmp_path / "o"], capsys, "--bound", "rod.tau_x", "> 0")
+
+
+@pytest.mark.parametrize("flag, value", [("--cfc", "60"), ("--v0", "10"), ("--mass", "1000"), ("--channel", "X"),
+                                         ("--unit", "g")])
+def test_pulse_options_on_a_table_are_refused(tmp_path, capsys, flag, value):
+    expect_refusal(["fit", "--model", ONE_ROD, "--data", "paper:table1", "--free", "rod.tau_x", flag, value,
+                    "--out", tmp_path / "o"], capsys, flag, "no effect")
+
+
+def test_more_jobs_than_cpus_are_refused_not_lowered(tmp_path, capsys):
+    expect_refusal(["reproduce", "--jobs", str((os.cpu_count() or 1) + 1), "--out", tmp_path / "o"], capsys,
+                   "--jobs", "at most")
+
+
+@pytest.mark.parametrize("line, field", [("# v0_m_s: -15.611", "v0_m_s"), ("# v0_m_s: nan", "v0_m_s"),
+                                         ("# mass_kg: 0", "mass_kg"), ("# v0_m_s: 15.6\n# v0_m_s: 15.7", "v0_m_s")])
+def test_a_pulse_files_own_fields_are_named_when_wrong(tmp_path, capsys, line, field):
+    """They were taken for missing (nan), or named --v0 / --mass, options nobody gave; a second value was
+    dropped."""
+    head = line + "\n" + ("# mass_kg: 1000\n" if field != "mass_kg" else "# v0_m_s: 15.6\n")
+    pulse = write(tmp_path, "p.csv", head + "time_s,accel_g\n" + "".join(
+        f"{k * 1e-4:.4f},{-20 * np.sin(np.pi * k / 800) if k < 800 else 0.0:.6f}\n" for k in range(1200)))
+    err = expect_refusal(["pulse", pulse, "--out", tmp_path / "o"], capsys, field, "p.csv")
+    assert "--v0" not in err and "--mass" not in err
+
+
+def test_an_atlas_whose_t_end_fails_every_point_is_refused(tmp_path, capsys):
+    """--t-end before the short rod's engage_time wrote a grid of error rows and exited 0."""
+    expect_refusal(["atlas", TWO_ROD, "--vary", "friction.mu=0:1:2", "--t-end", "0.01", "--out", tmp_path / "o"],
+                   capsys, "short.engage_time", "t_end")

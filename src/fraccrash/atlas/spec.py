@@ -216,6 +216,10 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     """
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
+    log = list(log)
+    twice = next((n for i, n in enumerate(log) if n in log[:i]), None)
+    if twice is not None:
+        raise InputError("log", f"{twice} given twice")
     log = set(log)
     if not 1 <= len(vary) <= MAX_AXES:
         raise InputError("vary", f"give 1 to {MAX_AXES} parameters to vary, got {len(vary)}")
@@ -243,6 +247,12 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     settings_dt = sim.dt if dt is None else dt
     settings_t_end = sim.t_end if t_end is None else t_end
     Simulation(t_end=settings_t_end, dt=settings_dt)  # validates dt and t_end like a model file
+    # a t_end before a rod's engage_time fails every point alike unless an engagement time is varied: refused
+    # here, as simulate refuses it, instead of a grid of error rows
+    varied_rods = {n.split(".")[0] for n in names if n.endswith(".engage_time")}
+    for r in model.rods:
+        if r.name not in varied_rods and r.engage_time is not None and r.engage_time >= settings_t_end:
+            model.check_engagement(settings_t_end, "t_end" if t_end is not None else "simulation.t_end")
     check_run_memory(len(model.rods), settings_dt, settings_t_end, field="dt", rtol=sim.rtol, atol=sim.atol,
                      tol_field="simulation.rtol")
     method = get_scheme(scheme if scheme is not None else sim.scheme)

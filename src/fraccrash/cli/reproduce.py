@@ -28,9 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out", help="output directory (default out/)")
     p.add_argument("--scheme", default="pt2", help="scheme of every evaluation and fit (default pt2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start stages (default 0)")
-    p.add_argument("--jobs", type=int, default=2,
-                   help="worker processes for independent fits (default 2, at most the number of CPUs; the "
-                   "result does not depend on it)")
+    p.add_argument("--jobs", type=int,
+                   help="worker processes for independent fits, at most the number of CPUs (default: 2, or 1 on "
+                   "a one-CPU machine; the result does not depend on it)")
     p.set_defaults(func=run)
 
 
@@ -49,12 +49,20 @@ def run(args: argparse.Namespace) -> int:
                           positive_int, warm_up, write_outputs, wrote)
     from ._progress import ProgressBar
 
+    from ..errors import InputError
+
     out = check_out_dir(args.out, OUTPUTS, "reproduce")
     scheme = check_scheme(args.scheme)
     check_seed(args.seed)
-    positive_int("--jobs", args.jobs)
+    cpus = os.cpu_count() or 1
+    if args.jobs is None:
+        workers = min(2, cpus)
+    else:
+        positive_int("--jobs", args.jobs)
+        if args.jobs > cpus:   # a given count is used or refused, never lowered silently
+            raise InputError("--jobs", f"at most {cpus}, the CPUs of this machine, got {args.jobs}")
+        workers = args.jobs
     announce_compilation()
-    workers = min(args.jobs, os.cpu_count() or 1)
     if workers > 1:
         warm_up(two_rod_model(False), scheme, DT)
     bar = ProgressBar("reproduce", unit="fit")

@@ -162,12 +162,15 @@ def _metadata_number(meta: dict, key: str, default_unit: str, where: str, source
     if text is None:
         return None
     text = str(text).strip()
-    if text == "" or text.upper() in ("NOVALUE", "NONE", "NAN"):
+    if text == "" or text.upper() in ("NOVALUE", "NONE"):   # the formats' own words for "not measured"
         return None
-    m = re.fullmatch(r"([-+0-9.eE]+)\s*(.*)", text)
+    m = re.fullmatch(r"([-+0-9.eE]+|[-+]?(?:nan|inf|infinity))\s*(.*)", text, flags=re.IGNORECASE)
     if not m:
         raise InputError(where, f"{text!r} is not a number", source)
     value = _float(m.group(1), where, source)
+    if not math.isfinite(value) or value <= 0:
+        # the file's own field, not the option that could replace it, is what is wrong
+        raise InputError(where, f"must be a finite number > 0, got {text!r}", source)
     unit = m.group(2).strip() or default_unit
     if default_unit == "kg":
         if unit.lower() not in ("kg", "kilogram", "kilograms"):

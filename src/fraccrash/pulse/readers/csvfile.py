@@ -29,6 +29,10 @@ CSV_DELIMITERS = (",", ";", "\t")
 """Field delimiters of CSV pulses, told apart by the header row (which holds exactly one of them)."""
 
 
+_META_KEYS = ("v0_m_s", "mass_kg")
+"""The metadata the CSV reader takes from ``# key: value`` comment lines (other comments are comments)."""
+
+
 def csv_delimiter(header_line: str, source: str = "") -> str:
     """The field delimiter of a CSV file from its header row: ',', ';' or a tab (',' for one column);
     InputError when the header holds more than one of them."""
@@ -88,7 +92,10 @@ def read_csv(path: str | Path, *, time_column: str | None = None, time_unit: str
         if s.startswith("#"):
             m = re.fullmatch(r"#\s*([A-Za-z0-9_ .-]+?)\s*[:=]\s*(.*)", s)
             if m:
-                meta[m.group(1).strip().lower()] = m.group(2).strip()
+                key = m.group(1).strip().lower()
+                if key in meta and key in _META_KEYS:
+                    raise InputError(key, f"given twice (lines with # {key}:), give it once", source)
+                meta[key] = m.group(2).strip()
             continue
         if s == "":
             continue
