@@ -478,3 +478,15 @@ def test_an_atlas_whose_t_end_fails_every_point_is_refused(tmp_path, capsys):
     """--t-end before the short rod's engage_time wrote a grid of error rows and exited 0."""
     expect_refusal(["atlas", TWO_ROD, "--vary", "friction.mu=0:1:2", "--t-end", "0.01", "--out", tmp_path / "o"],
                    capsys, "short.engage_time", "t_end")
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["compare", TWO_ROD, "--schemes", "paper,"], "--schemes"),
+    (["compare", TWO_ROD, "--schemes", "paper,,gl"], "--schemes"),
+    (["compare", TWO_ROD, "--schemes", "paper,paper"], "--schemes"),
+    (["compare", TWO_ROD, "--dt", "1e-4,1e-4"], "--dt"),
+    (["fit", "--model", ONE_ROD, "--data", "paper:table1", "--free", "rod.tau_x,"], "--free"),
+])
+def test_list_options_refuse_empty_and_repeated_items(tmp_path, capsys, argv, flag):
+    """Empty items were dropped and a repeated scheme collapsed, while a repeated dt ran twice."""
+    expect_refusal([*argv, "--out", tmp_path / "o"], capsys, flag)

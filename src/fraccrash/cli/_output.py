@@ -288,6 +288,18 @@ def check_seed(seed: int) -> int:
     return seed
 
 
+def comma_list(flag: str, text: str) -> list[str]:
+    """The items of a comma-separated option (--schemes, --dt, --free): an empty item (``a,,b``, ``a,``) or an
+    item given twice is an error, not dropped or run twice."""
+    items = [s.strip() for s in text.split(",")]
+    if any(not s for s in items):
+        raise InputError(flag, f"an empty item in {text!r} (items are separated by single commas)")
+    twice = next((s for i, s in enumerate(items) if s in items[:i]), None)
+    if twice is not None:
+        raise InputError(flag, f"{twice} given twice in {text!r}")
+    return items
+
+
 def positive_int(flag: str, value: int | None) -> None:
     """A count flag (--workers, --starts, --jobs, --batch-size): >= 1 when given."""
     if value is not None and value < 1:

@@ -34,17 +34,15 @@ def run(args: argparse.Namespace) -> int:
     from ..modelfile import load_model
     from ..schemes import check_tolerance_support, get_scheme
     from ..simulate import simulate
-    from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, figure_bytes,
-                          json_bytes, run_overrides, time_unit, tolerance_field, tolerance_overrides,
+    from ._output import (announce_compilation, check_finite_result, check_out_dir, check_scheme, comma_list,
+                          figure_bytes, json_bytes, run_overrides, time_unit, tolerance_field, tolerance_overrides,
                           write_outputs, wrote)
 
     out = check_out_dir(args.out, OUTPUTS, "compare")
     model = load_model(args.model)
     scale = model.units.time if model.units else 1.0
     u = time_unit(model)
-    schemes = [s.strip() for s in args.schemes.split(",") if s.strip()]
-    if not schemes:
-        raise InputError("--schemes", "give at least one scheme name")
+    schemes = comma_list("--schemes", args.schemes)
     for s in schemes:
         check_scheme(s, "--schemes")
     # a tolerance (--rtol / --atol, or the model file's): every listed scheme must take one, refused before any work
@@ -56,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         steps_user = [model.simulation.dt * scale]
     else:
         try:
-            steps_user = [float(s) for s in args.dt.split(",")]
+            steps_user = [float(s) for s in comma_list("--dt", args.dt)]
         except ValueError:
             raise InputError("--dt", f"must be comma-separated numbers, got {args.dt!r}") from None
     for h in ([None] if args.dt is None else steps_user):  # each step checked like simulate's --dt

@@ -172,8 +172,8 @@ def run(args: argparse.Namespace) -> int:
     from ..fit import NRMSE_DEFINITION, fit
     from ..plotting.fit import fit_figure
     from ..modelfile import dump_model, load_model
-    from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, figure_bytes, json_bytes,
-                          positive_int, run_overrides, tolerance_overrides, write_outputs, wrote)
+    from ._output import (check_scheme, announce_compilation, check_out_dir, check_seed, comma_list, figure_bytes,
+                          json_bytes, positive_int, run_overrides, tolerance_overrides, write_outputs, wrote)
     from ._progress import ProgressBar
 
     out = check_out_dir(args.out, OUTPUTS, "fit")
@@ -181,9 +181,7 @@ def run(args: argparse.Namespace) -> int:
     positive_int("--starts", args.starts)
     check_scheme(args.scheme)
     model = tolerance_overrides(args, load_model(args.model), args.scheme)
-    free = [s.strip() for s in args.free.split(",") if s.strip()]
-    if not free:
-        raise InputError("--free", "give at least one parameter name")
+    free = comma_list("--free", args.free)
     bounds = parse_bounds(args.bound)
     notes: list[str] = []
     window_unit = 1.0  # s, or the dimensionless unit of t,x tables
