@@ -490,3 +490,10 @@ def test_an_atlas_whose_t_end_fails_every_point_is_refused(tmp_path, capsys):
 def test_list_options_refuse_empty_and_repeated_items(tmp_path, capsys, argv, flag):
     """Empty items were dropped and a repeated scheme collapsed, while a repeated dt ran twice."""
     expect_refusal([*argv, "--out", tmp_path / "o"], capsys, flag)
+
+
+def test_a_run_that_diverges_without_overflowing_is_refused(tmp_path, capsys):
+    """pt2 at eps = 1e200 wrote v = -6.7e14 from an impact speed of 1, with only an invariant warning (gl and
+    paper overflow there and were refused)."""
+    f = write(tmp_path, "m.toml", NO_FRICTION.replace("eps = 1.0", "eps = 1e200"))
+    expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, "long.eps", "|v| > 10")

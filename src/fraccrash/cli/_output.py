@@ -349,6 +349,10 @@ def end_compilation_notice() -> None:
         _LISTENER = None
 
 
+DIVERGED_SPEED = 10.0
+"""|v| above this (dimensionless: times the impact speed) is a diverged run, refused like an overflow."""
+
+
 def check_finite_result(result, model) -> None:
     """Refuse a run whose trajectory holds a NaN or an infinity (the scheme overflowed): one line naming
     where it happened and the stiffest rod, before anything is written."""
@@ -359,15 +363,20 @@ def check_finite_result(result, model) -> None:
               "the kinetic energy": result.energy.kinetic, "the energy residual": result.energy.residual}
     for name, arr in series.items():
         bad = ~np.isfinite(arr)
+        if name == "v":
+            # a passive model never moves faster than it hit (|v| <= 1, its kinetic energy can only fall): ten
+            # times that is a scheme that diverged without overflowing (pt2 at eps = 1e200 wrote v = -6.7e14)
+            bad |= np.abs(np.nan_to_num(arr)) > DIVERGED_SPEED
         if bad.any():
             scale = model.units.time if model.units else 1.0
             u = time_unit(model)
             t_bad = float(result.t[int(np.flatnonzero(bad)[0])]) * scale
+            beyond = f" or |v| > {DIVERGED_SPEED:g} times the impact speed" if name == "v" else ""
             stiff = max(model.rods, key=lambda r: r.eps)
             field = "stiffness" if model.units else "eps"
             value = model.units.eps_to_stiffness(stiff.eps) if model.units else stiff.eps
             raise InputError(f"{stiff.name}.{field}",
-                             f"scheme {result.scheme} overflowed: {name} is not finite from t = {t_bad:.6g}{u} "
+                             f"scheme {result.scheme} overflowed: {name} is not finite{beyond} from t = {t_bad:.6g}{u} "
                              f"(dt = {result.dt * scale:g}{u}); the parameters are outside the range it can "
                              f"integrate (stiffest rod {stiff.name!r}: {field} = {value:g}); nothing was written")
 
