@@ -131,6 +131,8 @@ def _head(**replace):
     (_head(**{"Number of samples": "lots"}), "Number of samples: 'lots' is not a number"),
     (_head(**{"Number of samples": "2", "Start offset interval": "a", "End offset interval": "b"}), "declares 2"),
     (_head(**{"Start offset interval": "-0.01", "End offset interval": "x"}), "End offset interval"),
+    (_head(**{"Number of samples": f"{N}.5"}), "whole number"),       # was read as int(N.5) = N
+    (_head() + ["Unit :m/s^2"], "'unit' given twice with different values"),   # the first one won
 ])
 def test_iso_channel_header_rules(tmp_path, head, message):
     folder = _iso(tmp_path / "t", head=head)

@@ -57,6 +57,12 @@ class _Tree:
         return rel.rsplit("/", 1)[-1]
 
 
+_CHANNEL_KEYS = ("channel code", "channel frequency class", "reference channel", "reference channel name",
+                 "number of samples", "sampling interval", "time of first sample", "unit", "start offset interval",
+                 "end offset interval")
+"""The channel header keys the reader takes a value from."""
+
+
 def _parse_header_lines(lines: list[str]) -> tuple[dict[str, str], list[tuple[str, str]], int]:
     """``key :value`` lines -> (first value per key, all pairs, index of the first non-header line)."""
     first: dict[str, str] = {}
@@ -248,7 +254,12 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
     else:
         text, where = _read_text(single), single.name
     lines = text.splitlines()
-    head, _, start = _parse_header_lines(lines)
+    head, pairs, start = _parse_header_lines(lines)
+    for key in _CHANNEL_KEYS:   # a key the reader uses, given twice with two values: which one is meant?
+        values = {v for k, v in pairs if k.lower() == key}
+        if len(values) > 1:
+            raise InputError(where, f"'{key}' given twice with different values ({', '.join(sorted(values))})",
+                             source)
     code = (head.get("channel code") or "").strip().upper() or None
     if single is not None and channel is not None and code is not None and not fnmatch.fnmatchcase(
             code, channel.strip().upper()):
@@ -261,6 +272,9 @@ def read_iso_mme(path: str | Path, channel: str | None = None) -> Pulse:
             raise InputError(where, f"missing '{key}' in the channel header", source)
     if "number of samples" in head and not _no(head["number of samples"]):
         declared = _float(head["number of samples"], f"{where}: Number of samples", source)
+        if declared != int(declared):
+            raise InputError(where, f"Number of samples must be a whole number, got {head['number of samples']!r}",
+                             source)
         if int(declared) != values.size:
             raise InputError(where, f"declares {int(declared)} samples but holds {values.size}", source)
     if values.size < 3:
