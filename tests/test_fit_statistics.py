@@ -35,3 +35,23 @@ def test_wald_intervals_use_the_student_quantile_of_the_residual_dof():
         lo, hi = r.ci95[name]
         assert (hi - lo) / 2 == pytest.approx(q * se[k], rel=0.02)
         assert (lo + hi) / 2 == pytest.approx(p[k], rel=1e-4)
+
+
+def test_undetermined_partners_are_both_undetermined_whatever_their_units():
+    """tau_x ran to 1837 and eps to 0.0016 along the direction they share (corr -1): tested in natural units,
+    the rank test flagged tau_x alone (NaN) and the pseudo-inverse gave eps +-0.6 %; in the fit's own
+    coordinates both have standard errors of 3220 in log. Tested with unit-length columns, neither is
+    reported as determined. (Found by a tester; noise seed 1060 of a Monte Carlo over 100.)"""
+    import fraccrash as fc
+    from fraccrash.fit import model_series
+
+    true = fc.model_from_dict({"simulation": {"t_end": 3.0, "dt": 1e-3}, "rods": [
+        {"name": "rod", "alpha": 0.8, "tau_x": 2.0, "tau_f": 0.5, "eps": 1.0, "gap": 0.0}]})
+    t = np.linspace(0, 1.7, 35)
+    y = model_series(true, t, "displacement", dt=1e-3)[0] + np.random.default_rng(1060).normal(0, 0.005, t.size)
+    y[0] = 0.0
+    start = true.with_values({"rod.tau_x": 2.6, "rod.eps": 1.3, "rod.alpha": 0.7})
+    r = fit(start, Dataset(t, y, "mc"), ("rod.alpha", "rod.tau_x", "rod.eps"), dt=1e-3, seed=0, starts=4)
+    rel = {k: r.stderr[k] / abs(r.params[k]) for k in ("rod.tau_x", "rod.eps")}
+    assert all(not np.isfinite(v) or v > 1.0 for v in rel.values()), (r.params, r.stderr)
+    assert np.isfinite(rel["rod.tau_x"]) == np.isfinite(rel["rod.eps"]), rel

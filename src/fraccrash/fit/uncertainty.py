@@ -16,8 +16,8 @@ from .space import RATIO_MAX, _Space
 PROFILE_THRESHOLD = float(stats.chi2.ppf(0.95, 1))
 """Likelihood-ratio threshold of a 95% profile interval, chi2_1(0.95) = 3.84."""
 NULL_SPACE_RTOL = 1e-10
-"""A singular value of the Jacobian at most this fraction of the largest spans a direction that does not
-change the fit (the Jacobian's null space)."""
+"""A singular value of the Jacobian (its columns scaled to unit length) at most this fraction of the largest
+spans a direction that does not change the fit (the Jacobian's null space)."""
 NULL_COMPONENT_TOL = 1e-6
 """A parameter whose component along a null direction exceeds this is undetermined: NaN standard error."""
 
@@ -47,14 +47,22 @@ def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: 
         warnings.append(f"no degrees of freedom left (dof = {dof}): the fit interpolates the data and no "
                         f"uncertainty can be estimated.")
         return None
-    JtJ = J.T @ J
-    _, s, vt = np.linalg.svd(J, full_matrices=False)
-    cov = sse / dof * np.linalg.pinv(JtJ, rcond=1e-15)
-    if s.size == 0 or s[-1] <= NULL_SPACE_RTOL * s[0]:
+    # in columns scaled to unit length: the test and the inverse then do not depend on each parameter's unit or
+    # coordinate (in natural units a tau_x of 1837 made its column 1e6 times another's, so the pseudo-inverse
+    # cut the direction tau_x and eps share: tau_x NaN, eps +-0.6 %, where both are undetermined)
+    norms = np.linalg.norm(J, axis=0)
+    dead = ~(norms > 0)
+    norms = np.where(dead, 1.0, norms)
+    Js = J / norms
+    _, s, vt = np.linalg.svd(Js, full_matrices=False)
+    cov = sse / dof * np.linalg.pinv(Js.T @ Js, rcond=1e-15) / np.outer(norms, norms)
+    cov[dead, :] = math.nan
+    cov[:, dead] = math.nan
+    if s.size == 0 or s[-1] <= NULL_SPACE_RTOL * s[0] or dead.any():
         # a parameter with a component along a null direction of J can move without changing the fit: the
         # pseudo-inverse would give it a variance of 0 (stderr 0, ci95 [p, p]); it has none, so NaN
         null = s <= NULL_SPACE_RTOL * s[0] if s.size and s[0] > 0 else np.ones(s.size, dtype=bool)
-        undetermined = np.any(np.abs(vt[null]) > NULL_COMPONENT_TOL, axis=0)
+        undetermined = np.any(np.abs(vt[null]) > NULL_COMPONENT_TOL, axis=0) | dead
         cov[undetermined, :] = math.nan
         cov[:, undetermined] = math.nan
         which = (f" ({', '.join(n for n, u in zip(names, undetermined) if u)} undetermined: standard error and "
