@@ -55,3 +55,22 @@ def test_undetermined_partners_are_both_undetermined_whatever_their_units():
     rel = {k: r.stderr[k] / abs(r.params[k]) for k in ("rod.tau_x", "rod.eps")}
     assert all(not np.isfinite(v) or v > 1.0 for v in rel.values()), (r.params, r.stderr)
     assert np.isfinite(rel["rod.tau_x"]) == np.isfinite(rel["rod.eps"]), rel
+
+
+def test_an_acceleration_point_at_t0_is_informative():
+    """a(0) = -eps tau_x for a Kelvin-Voigt rod: the point at t = 0 was dropped from the degrees of freedom with
+    a warning that it carried no information (true of x and v only)."""
+    import fraccrash as fc
+    from fraccrash.fit import model_series
+
+    true = fc.model_from_dict({"simulation": {"t_end": 1.0, "dt": 1e-3}, "rods": [
+        {"name": "rod", "alpha": 1.0, "tau_x": 0.5, "tau_f": 0.0, "eps": 1.0, "gap": 0.0}]})
+    t = np.linspace(0.0, 0.6, 13)
+    a = model_series(true, t, "acceleration", dt=1e-3)[0]
+    assert a[0] == pytest.approx(-0.5, rel=1e-9)          # a(0) = -eps tau_x v0, the parameters' own value
+    start = true.with_values({"rod.tau_x": 0.7})
+    for quantity, values, informative in (("acceleration", a, 13), ("displacement",
+                                          model_series(true, t, "displacement", dt=1e-3)[0], 12)):
+        r = fit(start, Dataset(t, values, "synthetic", quantity=quantity), ["rod.tau_x"], dt=1e-3, starts=1)
+        assert r.dof == informative - 1, quantity
+        assert any("t = 0" in w for w in r.warnings) == (quantity != "acceleration")

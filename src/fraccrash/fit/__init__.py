@@ -43,8 +43,10 @@ such treatment.
 
 Uncertainty, from the Jacobian J of the residuals in the natural parameters at the optimum:
 sigma^2 = SSE / dof, Cov = sigma^2 (J^T J)^-1, stderr = sqrt(diag Cov), ci95 = p +- t_{0.975,dof} stderr,
-correlation = Cov_ij / (stderr_i stderr_j). dof = (number of points with t > 0) - (free parameters):
-a point at t = 0 is fixed by the initial condition x(0) = 0 (eq. 9) and carries no information.
+correlation = Cov_ij / (stderr_i stderr_j), computed in the Jacobian's columns scaled to unit length (so
+that neither the rank test nor the inverse depends on a parameter's unit). dof = (number of informative
+points) - (free parameters): a displacement or velocity point at t = 0 is fixed by the initial conditions
+x(0) = 0, v(0) = 1 (eq. 9) and carries no information; an acceleration point at t = 0 does (a(0) = -sum f(0)).
 These are linearised (Wald) estimates; the optional profile likelihood checks them.
 
 Goodness of fit: NRMSE = RMSE / (max(x_data) - min(x_data)) with RMSE = sqrt(SSE / n) over all n points;

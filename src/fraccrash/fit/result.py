@@ -69,7 +69,7 @@ class FitResult:
     n: int
     """Number of data points."""
     dof: int
-    """Points with t > 0 minus free parameters."""
+    """Informative points (those with t > 0; every point of acceleration data) minus free parameters."""
     nfev: int
     """Model evaluations in total (Jacobians included)."""
     warnings: tuple[str, ...]

@@ -165,7 +165,9 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     D = space.jacobian_to_natural(theta)
     Jn = J @ np.linalg.inv(D)
     values = space.values(theta)
-    informative = int(np.count_nonzero(data.t > 0))
+    # x(0) = 0 and v(0) = 1 are the initial conditions (eq. 9) whatever the parameters: a point at t = 0 carries
+    # no information then; a(0) = -sum f(0) - q(0) depends on them (a Kelvin-Voigt rod: -eps tau_x)
+    informative = len(data) if data.quantity == "acceleration" else int(np.count_nonzero(data.t > 0))
     dof = informative - p
     warnings: list[str] = []
     cov = _covariance(Jn, sse, dof, warnings, data, space.free)

@@ -40,8 +40,9 @@ def _jacobian(fun, theta, lo, hi, f0) -> np.ndarray:
 
 def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: Dataset,
                 names: Sequence[str] | None = None) -> np.ndarray | None:
-    if np.any(data.t <= 0):
-        warnings.append("the data point at t = 0 is fixed by the initial condition x(0) = 0 (eq. 9) and carries "
+    if np.any(data.t <= 0) and data.quantity != "acceleration":
+        initial = "v(0) = 1" if data.quantity == "velocity" else "x(0) = 0"
+        warnings.append(f"the data point at t = 0 is fixed by the initial condition {initial} (eq. 9) and carries "
                         "no information about the parameters; it is not counted in the degrees of freedom.")
     if dof <= 0:
         warnings.append(f"no degrees of freedom left (dof = {dof}): the fit interpolates the data and no "
