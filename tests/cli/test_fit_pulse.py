@@ -161,3 +161,30 @@ def test_window_is_in_the_files_time_unit(files, tmp_path, capsys, flags):
     t_fit = np.array(doc["residuals"]["t"]) * doc["si"]["v0_m_s"] / doc["si"]["g_m_s2"]
     assert t_fit.size == expected
     assert t_fit[-1] == pytest.approx(0.030, abs=2e-4)
+
+
+def test_si_fit_reports_its_uncertainty_in_si(files, capsys):
+    """fit.json had SI values but only dimensionless standard errors, and the CLI printed
+    'short.eps 2.69 +- 37.9 (short.stiffness_n_m = 2738.75)', where 37.9 is not N/m. The SI errors follow by
+    the delta method; for a tau whose alpha is free too, d tau_si / d alpha = tau_si ln(v0 / g) enters."""
+    d, start, units = files
+    out = d / "fit-si-errors"
+    assert main(["fit", "--model", str(start), "--data", str(d / "pulse.csv"), "--on", "velocity", "--cfc", "none",
+                 "--free", "short.tau_x,short.alpha,short.eps", "--starts", "1", "--dt", "2e-4",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    doc = json.loads((out / "fit.json").read_text())
+    si, se = doc["si"], doc["stderr"]
+    k = units.eps_to_stiffness(1.0)                   # N/m per unit eps (linear)
+    assert si["stderr"]["short.stiffness_n_m"] == pytest.approx(se["short.eps"] * k, rel=1e-9)
+    # tau_si = tau (v0/g)^alpha: the gradient (s^alpha, tau_si ln s) through the covariance
+    s = units.time
+    tau, alpha = doc["params"]["short.tau_x"], doc["params"]["short.alpha"]
+    g = np.array([s**alpha, tau * s**alpha * np.log(s)])
+    r = doc["correlation"]["short.tau_x"]["short.alpha"]
+    cov = np.array([[se["short.tau_x"] ** 2, r * se["short.tau_x"] * se["short.alpha"]],
+                    [r * se["short.tau_x"] * se["short.alpha"], se["short.alpha"] ** 2]])
+    assert si["stderr"]["short.tau_x_s^alpha"] == pytest.approx(float(np.sqrt(g @ cov @ g)), rel=1e-6)
+    lo, hi = si["ci95"]["short.stiffness_n_m"]
+    assert lo < si["params"]["short.stiffness_n_m"] < hi
+    assert f"± {si['stderr']['short.stiffness_n_m']:.3g})" in printed

@@ -233,7 +233,8 @@ def run(args: argparse.Namespace) -> int:
         line = f"{name:<{width}}  {result.params[name]:.6g}  {se_s}"
         if si is not None:  # SI data: the SI value beside the dimensionless one
             si_name = si["free"][result.free.index(name)]
-            line += f"   ({si_name} = {si['params'][si_name]:.6g})"
+            se_si = si["stderr"][si_name]
+            line += f"   ({si_name} = {si['params'][si_name]:.6g}{'' if se_si is None else f' ± {se_si:.3g}'})"
         print(line)
     if si is not None:
         print(f"RMSE {si['rmse']:.6g} {si['unit']} (SI)")

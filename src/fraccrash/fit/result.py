@@ -122,9 +122,37 @@ class FitResult:
         unit = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2"}[self.quantity]
         names = list(self.model.parameter_names())
         params = dict(_si_value(n, self.model.value(n), self.model, u) for n in names)
-        return {"si": {"params": params, "free": [_si_value(n, 0.0, self.model, u)[0] for n in self.free],
+        si_free = [_si_value(n, 0.0, self.model, u)[0] for n in self.free]
+        stderr, ci95 = self._si_uncertainty(si_free, params)
+        return {"si": {"params": params, "free": si_free, "stderr": stderr, "ci95": ci95,
                        "sse": self.sse * scale**2, "rmse": math.sqrt(self.sse / self.n) * scale, "unit": unit,
                        "mass_kg": u.mass, "v0_m_s": u.v0, "g_m_s2": u.g}}
+
+    def _si_uncertainty(self, si_free: list[str], params: dict) -> tuple[dict, dict]:
+        """Standard errors and 95 % intervals of the free parameters in SI, by the delta method: each SI value
+        is a scale times the dimensionless one, and a tau in s^alpha also depends on its rod's alpha
+        (tau_si = tau (v0 / g)^alpha), so a free alpha enters its tau's error through the covariance."""
+        p = len(self.free)
+        se = np.array([self.stderr[k] for k in self.free], dtype=float)
+        corr = np.array([[self.correlation[a][b] for b in self.free] for a in self.free], dtype=float)
+        cov = corr * np.outer(se, se)
+        G = np.zeros((p, p))
+        log_time = math.log(self.data_units.time)
+        for i, name in enumerate(self.free):
+            owner, key = name.split(".")
+            value = self.params[name]
+            G[i, i] = params[si_free[i]] / value if value != 0 else _si_value(name, 1.0, self.model,
+                                                                              self.data_units)[1]
+            alpha = f"{owner}.alpha"
+            if key in ("tau_x", "tau_f") and alpha in self.free:
+                G[i, self.free.index(alpha)] = params[si_free[i]] * log_time   # d/d alpha of tau (v0/g)^alpha
+        with np.errstate(invalid="ignore"):
+            se_si = np.sqrt(np.diag(G @ cov @ G.T))
+        half = [(self.ci95[k][1] - self.ci95[k][0]) / 2 / se[i] if se[i] > 0 else math.nan
+                for i, k in enumerate(self.free)]
+        stderr = {n: _none(float(v)) for n, v in zip(si_free, se_si)}
+        ci95 = {n: [_none(params[n] - h * v), _none(params[n] + h * v)] for n, v, h in zip(si_free, se_si, half)}
+        return stderr, ci95
 
     def __reduce__(self):
         state = {f.name: getattr(self, f.name) for f in fields(self)}
