@@ -74,3 +74,44 @@ def test_an_acceleration_point_at_t0_is_informative():
         r = fit(start, Dataset(t, values, "synthetic", quantity=quantity), ["rod.tau_x"], dt=1e-3, starts=1)
         assert r.dof == informative - 1, quantity
         assert any("t = 0" in w for w in r.warnings) == (quantity != "acceleration")
+
+
+def test_profile_interval_is_where_the_refitted_profile_crosses():
+    """The crossing of n ln(SSE / SSE_min) = chi2_1(0.95) was interpolated linearly between the optimum and a
+    sample 13 % away (delta 211): [0.99316, 0.99868] for eps, excluding the true 1. Reference: the profile's
+    own crossing found here by scipy's brentq over independent refits (measured [0.990891, 1.000015])."""
+    import fraccrash as fc
+    from scipy import optimize
+    from fraccrash.fit import model_series, series_values
+
+    true = fc.model_from_dict({"simulation": {"t_end": 3.0, "dt": 1e-3}, "rods": [
+        {"name": "rod", "alpha": 0.8, "tau_x": 2.0, "tau_f": 0.5, "eps": 1.0, "gap": 0.0}]})
+    t = np.linspace(0, 1.7, 35)
+    y = model_series(true, t, "displacement", dt=1e-3)[0] + np.random.default_rng(1000).normal(0, 0.002, t.size)
+    y[0] = 0.0
+    start = true.with_values({"rod.eps": 1.3, "rod.alpha": 0.7})
+    r = fit(start, Dataset(t, y, "mc"), ("rod.alpha", "rod.eps"), dt=1e-3, seed=0, starts=4, profile=True)
+
+    def delta(eps):
+        def f(a):
+            return series_values(true.with_values({"rod.eps": eps, "rod.alpha": float(a[0])}), t, dt=1e-3) - y
+        z = optimize.least_squares(f, [r.params["rod.alpha"]], bounds=([0.05], [1.0]), xtol=1e-12, ftol=1e-12)
+        return r.n * np.log(2 * z.cost / r.sse) - stats.chi2.ppf(0.95, 1)
+
+    e0, se = r.params["rod.eps"], r.stderr["rod.eps"]
+    lo, hi = optimize.brentq(delta, e0 - 5 * se, e0), optimize.brentq(delta, e0, e0 + 5 * se)
+    got = r.profiles["rod.eps"].ci95
+    assert got[0] == pytest.approx(lo, abs=0.02 * se) and got[1] == pytest.approx(hi, abs=0.02 * se), (got, lo, hi)
+    assert got[0] < 1.0 < got[1]
+
+
+def test_a_ratio_profile_says_it_is_one():
+    """A tau_f fitted with its tau_x free is profiled as tau_f/tau_x; fit.json gave the ratio's interval under
+    tau_f's name alone ([null, 0.00096] beside tau_x = 111)."""
+    T = np.linspace(0.0, 0.15, 16)
+    x = model_displacement(one_rod_model(1.0, 20.0, 0.08, 1.0), T, dt=1e-4)[0]
+    r = fit(one_rod_model(1.0, 24.0, 0.1, 1.0), Dataset(T, x, "synthetic"), ["rod.tau_x", "rod.tau_f"], dt=1e-4,
+            starts=1, profile=True)
+    doc = r.as_dict()
+    assert doc["profile"]["rod.tau_f"]["quantity"] == "rod.tau_f/tau_x"
+    assert doc["profile"]["rod.tau_x"]["quantity"] == "rod.tau_x"

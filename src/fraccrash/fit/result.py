@@ -38,7 +38,9 @@ class Profile:
 
     def as_dict(self) -> dict:
         """Plain JSON-ready data (the ``profile`` entries of fit.json)."""
-        return {"values": list(self.values), "sse": list(self.sse), "delta": list(self.delta),
+        # "quantity" names what was profiled: a tau_f fitted through its ratio to a free tau_x is profiled in
+        # that ratio, and its values and ci95 are the ratio's (fit.json gave them under tau_f's name alone)
+        return {"quantity": self.name, "values": list(self.values), "sse": list(self.sse), "delta": list(self.delta),
                 "ci95": list(self.ci95), "flat": self.flat}
 
 

@@ -90,36 +90,45 @@ def _bound_warnings(space: _Space, theta: np.ndarray, warnings: list[str]) -> No
 
 
 def _profile(residual, space: _Space, theta: np.ndarray, j: int, sse_min: float, n: int):
-    """Profile of coordinate j: 8 values on each side between the optimum and the bound."""
+    """Profile of coordinate j: 8 values on each side between the optimum and the bound; each side's 95 %
+    crossing is then located by Brent's method between the two sampled values that bracket it (refitting the
+    other coordinates at each trial), not interpolated linearly: the profile is far from linear between the
+    optimum and a first sample 2 % of the way to a bound, and linear interpolation gave intervals 2 to 3
+    times too narrow (coverage 0.77 where the Wald interval had 0.99, found by a tester)."""
     fracs = (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
     others = [k for k in range(theta.size) if k != j]
     pts: list[tuple[float, float]] = []
+    warm_at: dict[float, np.ndarray] = {float(theta[j]): theta[others].copy()}
     best = sse_min
     nf = 0
     floor = max(sse_min, 1e-30)
+
+    def refit(th_j: float, warm: np.ndarray) -> tuple[float, np.ndarray]:
+        nonlocal nf
+        if not others:
+            full = theta.copy()
+            full[j] = th_j
+            res = residual(full)
+            return float(res @ res), warm
+
+        def sub(z):
+            full = np.empty_like(theta)
+            full[j] = th_j
+            full[others] = z
+            return residual(full)
+        r = optimize.least_squares(sub, warm, bounds=(space.lo[others], space.hi[others]), method="trf",
+                                   x_scale="jac", diff_step=1e-7, ftol=1e-10, xtol=1e-10, max_nfev=50 * len(others))
+        nf += r.nfev
+        return 2 * float(r.cost), r.x
+
     for bound in (space.lo[j], space.hi[j]):
-        warm = theta.copy()
+        warm = theta[others].copy()
         for fr in fracs:
             th_j = theta[j] + fr * (bound - theta[j])
             if th_j == theta[j]:
                 continue
-            if others:
-                def sub(z, th_j=th_j):
-                    full = np.empty_like(theta)
-                    full[j] = th_j
-                    full[others] = z
-                    return residual(full)
-                r = optimize.least_squares(sub, warm[others], bounds=(space.lo[others], space.hi[others]),
-                                           method="trf", x_scale="jac", diff_step=1e-7, ftol=1e-10, xtol=1e-10,
-                                           max_nfev=50 * len(others))
-                nf += r.nfev
-                warm[others] = r.x
-                s = 2 * float(r.cost)
-            else:
-                full = theta.copy()
-                full[j] = th_j
-                res = residual(full)
-                s = float(res @ res)
+            s, warm = refit(th_j, warm)
+            warm_at[float(th_j)] = warm.copy()
             best = min(best, s)
             pts.append((th_j, s))
             if n * math.log(max(s, floor) / floor) > 4 * PROFILE_THRESHOLD:
@@ -136,9 +145,19 @@ def _profile(residual, space: _Space, theta: np.ndarray, j: int, sse_min: float,
         prev = i0
         for k in rng:
             if delta[k] >= PROFILE_THRESHOLD:
-                a, b = nat[prev][0], nat[k][0]
-                da, db = delta[prev], delta[k]
-                cross = a + (PROFILE_THRESHOLD - da) * (b - a) / (db - da) if db != da else b
+                a, b = pts[prev][0], pts[k][0]
+                warm = warm_at[float(a)]
+
+                def excess(th, warm=warm):
+                    nonlocal best
+                    s, _ = refit(th, warm)
+                    best = min(best, s)
+                    return n * math.log(max(s, floor) / floor) - PROFILE_THRESHOLD
+                try:
+                    th_cross = optimize.brentq(excess, a, b, xtol=1e-4 * abs(b - a), maxiter=30)
+                except ValueError:   # the refits disagree with the samples at the ends: keep their bracket
+                    th_cross = a + (PROFILE_THRESHOLD - delta[prev]) * (b - a) / (delta[k] - delta[prev])
+                cross = _natural(space, theta, j, th_cross)
                 break
             prev = k
         ci.append(cross)
