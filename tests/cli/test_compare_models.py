@@ -108,3 +108,25 @@ def test_missing_mass_and_a_record_without_impact(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no maximum crush" in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_zener_candidate_never_ends_above_the_kelvin_voigt_fit_it_contains(tmp_path, capsys):
+    """A pulse made by two Kelvin-Voigt rods (simulated in SI, unfiltered): the Zener candidates (tau_f = 0 is
+    Kelvin-Voigt) ended 3.5 and 2.9 times above the Kelvin-Voigt SSE, since they did not start from it and a
+    start on tau_f's bound was moved inside before the search; each now ends at or below it."""
+    from fraccrash.pulse.writers import write_result_csv
+
+    m = fc.model_from_dict({"units": {"system": "SI", "mass": 1330.0, "v0": 15.611, "g": 9.81},
+                            "simulation": {"t_end": 0.12, "dt": 1e-5},
+                            "rods": [{"name": "r1", "alpha": 1.0, "tau_x": 0.004, "tau_f": 0.0,
+                                      "stiffness": 3.0e5, "gap": 0.0},
+                                     {"name": "r2", "alpha": 1.0, "tau_x": 0.002, "tau_f": 0.0,
+                                      "stiffness": 1.2e6, "engage_time": 0.024}],
+                            "friction": {"mu": 0.5, "active": "after-approach"}})
+    write_result_csv(fc.simulate(m), tmp_path / "kv.csv")
+    assert main(["compare-models", "--data", str(tmp_path / "kv.csv"), "--cfc", "none", "--starts", "2",
+                 "--out", str(tmp_path / "o")]) == 0, capsys.readouterr().err
+    rows = {r["model"]: r for r in json.loads((tmp_path / "o" / "comparison.json").read_text())["models"]}
+    kv = rows["two rods, Kelvin-Voigt"]["sse_m2_s2"]
+    for law in ("standard Zener", "fractional Zener"):
+        assert rows[f"two rods, {law}"]["sse_m2_s2"] <= kv * (1 + 1e-9), law

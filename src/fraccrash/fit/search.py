@@ -49,7 +49,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     polished best fit with its Jacobian statistics and, with ``profile=True``, a profile likelihood
     per free parameter. ``explore_dt`` runs the exploration stage with a coarser step (cheaper; the
     continuation and the polish always use ``dt``). The fit never ends above the SSE of the model's own
-    values.
+    values, nor of any of ``extra_starts``.
 
     Parameters
     ----------
@@ -154,6 +154,12 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
             best = r
     pol = solve(best.x, 30, 1e-14)
     theta = pol.x if pol.cost <= best.cost else best.x
+    k_given = int(np.argmin(given_sse))
+    if given_sse[k_given] < 2 * min(pol.cost, best.cost):
+        # the search from a given start can end above it: trf moves a start on a bound (a Kelvin-Voigt start's
+        # tau_f = 0) strictly inside first, and descends from there to a worse point (a two-rod Zener fit ended
+        # 3.5 times above the Kelvin-Voigt values it was given): the given start itself is kept then
+        theta = given[k_given]
     start_sse = [2 * float(r.cost) for r in runs]
     if h_explore == h:
         for i, k in enumerate(order[:keep]):

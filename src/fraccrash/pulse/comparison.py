@@ -211,15 +211,17 @@ _MU_RULES = ("mu = 0", "mu <= 1", "mu free")
 def _nested_starts(done: dict, rods: int, slide: bool, mu: str, free: list[str], dt: float,
                    t_end: float) -> list[dict]:
     """Extra starting points of a Zener candidate's fit: of the fits done so far of models it
-    nests (as many rods, standard or fractional Zener rods, the same or a tighter friction rule, sliders only if
-    it has them), the best one with sliders and the best one without, so that it never ends above them. A fit
-    without sliders enters with each rod's yield force at that rod's peak force in the fit and no hardening
-    (the sliders at the edge of slipping, so the fit sees them)."""
+    nests (as many rods, Kelvin-Voigt, standard or fractional Zener rods, the same or a tighter friction rule,
+    sliders only if it has them), the best one with sliders and the best one without, so that it never ends
+    above them. A fit without sliders enters with each rod's yield force at that rod's peak force in the fit and
+    no hardening (the sliders at the edge of slipping, so the fit sees them)."""
     from ..simulate import simulate
 
     best: dict[bool, tuple] = {}
-    for (n, law, sl, rule), r in done.items():
-        if (n == rods and law != "kelvin-voigt" and (slide or not sl) and _MU_RULES.index(rule) <= _MU_RULES.index(mu)
+    for (n, _law, sl, rule), r in done.items():
+        # Kelvin-Voigt rods too: a Zener rod with tau_f = 0 is one (they were left out, and on a pulse made by two
+        # Kelvin-Voigt rods both Zener candidates ended 3.5-4.5 times above the Kelvin-Voigt SSE)
+        if (n == rods and (slide or not sl) and _MU_RULES.index(rule) <= _MU_RULES.index(mu)
                 and (sl not in best or r.sse < best[sl][0].sse)):
             best[sl] = (r, rule)
     starts = []
