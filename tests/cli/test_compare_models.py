@@ -130,3 +130,13 @@ def test_a_zener_candidate_never_ends_above_the_kelvin_voigt_fit_it_contains(tmp
     kv = rows["two rods, Kelvin-Voigt"]["sse_m2_s2"]
     for law in ("standard Zener", "fractional Zener"):
         assert rows[f"two rods, {law}"]["sse_m2_s2"] <= kv * (1 + 1e-9), law
+
+
+@pytest.mark.parametrize("cfc, caveat", [([], True), (["--cfc", "none"], False)])
+def test_filtered_data_against_unfiltered_models_is_a_stated_caveat(tmp_path, capsys, cfc, caveat):
+    out = tmp_path / "o"
+    assert main(["compare-models", "--data", str(example_path()), "--out", str(out), "--starts", "1",
+                 "--spacing-ms", "2", *FLAGS, *cfc]) == 0
+    doc = json.loads((out / "comparison.json").read_text())
+    assert bool(doc["caveats"]) == caveat
+    assert ("candidates are not" in capsys.readouterr().err) == caveat

@@ -107,7 +107,15 @@ def run(args: argparse.Namespace) -> int:
     comp = compare_models(processed, metrics, units, spacing_s=spacing * 1e-3, starts=args.starts, seed=args.seed,
                           on_fit=on_fit, sliders=args.sliders, rtol=args.rtol, atol=args.atol)
     table = comp.table()
-    doc = {"data": pulse.describe(), "cfc": processed.cfc, "v0_m_s": processed.v0, "mass_kg": m,
+    caveats = []
+    if processed.cfc is not None:
+        # the candidates' velocity is not filtered: a relaxation time near the filter's own time scale can stand in
+        # for the filter (docs/real-crash-test.md, "Filtered data, unfiltered models")
+        caveats.append(f"the data are filtered at CFC {processed.cfc} and the candidates are not: a relaxation time "
+                       "near the filter's time scale can stand in for the filter (a pulse made by two Kelvin-Voigt "
+                       "rods ranked standard Zener first by 64.8 in AICc at CFC 180); check a law's ranking with "
+                       "--cfc none")
+    doc = {"data": pulse.describe(), "cfc": processed.cfc, "caveats": caveats, "v0_m_s": processed.v0, "mass_kg": m,
            "window_s": list(comp.window_s), "spacing_s": comp.spacing_s, "n": len(comp.data),
            "quantity": "velocity", "best": comp.best.name,
            "aicc_definition": "n ln(SSE/n) + 2k + 2k(k+1)/(n-k-1), SSE of the dimensionless velocity residuals",
@@ -139,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     for r in table:
         print(f"{r['model']:<{width}}  {r['k']:>2}  {r['rmse_m_s']:>9.4f}  {r['aicc']:>8.1f}  {r['delta_aicc']:>7.1f}  "
               f"{r['mu']:>6.3g}")
-    for line in metrics.warnings():
+    for line in metrics.warnings() + caveats:
         print(f"fraccrash: warning: {line}", file=sys.stderr)
     wrote("compare-models", names, out, f"best: {comp.best.name}")
     return 0
