@@ -115,9 +115,15 @@ def test_engagement_before_the_end_of_the_run():
 def test_dotted_names_values_and_the_effective_rule():
     m = Model(rods=(rod("a"), rod("b", engage_time=0.1, yield_force=1.0)), friction=Friction(0.5, "always"))
     assert m.parameter_names() == ["a.alpha", "a.tau_x", "a.tau_f", "a.eps", "a.gap", "b.alpha", "b.tau_x",
-                                   "b.tau_f", "b.eps", "b.engage_time", "b.yield_force", "friction.mu"]
+                                   "b.tau_f", "b.eps", "b.engage_time", "b.yield_force", "b.hardening",
+                                   "friction.mu"]
     assert [m.value(n) for n in ("a.tau_x", "b.engage_time", "b.yield_force", "friction.mu")] == [2.0, 0.1, 1.0, 0.5]
+    # a slider's hardening acts even when the file gives none (H = 0): it was refused as "no slider" in
+    # atlas --vary and fit --free (found by a tester)
+    assert m.value("b.hardening") == 0.0
+    m.check_effective("b.hardening")
     m.check_effective("a.yield_force")        # giving a rod a yield force adds a slider
+    m.check_effective("a.hardening", "vary", ["a.yield_force", "a.hardening"])   # ... and its hardening with it
     for name, rule in (("a.engage_time", "a.engage_time has no effect: rod 'a' is engaged by gap"),
                        ("a.hardening", "no slider"), ("c.alpha", "no rod 'c'"), ("a.beta", "unknown rod parameter"),
                        ("friction.q", "the only numeric friction parameter")):

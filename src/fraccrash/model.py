@@ -235,15 +235,18 @@ class Model:
         for r in self.rods:
             names += [f"{r.name}.{k}" for k in ("alpha", "tau_x", "tau_f", "eps")]
             names.append(f"{r.name}.gap" if r.gap is not None else f"{r.name}.engage_time")
-            names += [f"{r.name}.{k}" for k in ("yield_force", "hardening") if getattr(r, k) is not None]
+            if r.yield_force is not None:   # a slider: its hardening acts too (none given is H = 0)
+                names += [f"{r.name}.yield_force", f"{r.name}.hardening"]
         return names + (["friction.mu"] if self.friction.active != "never" else [])
 
-    def check_effective(self, dotted: str, field: str = "") -> None:
+    def check_effective(self, dotted: str, field: str = "", given: tuple[str, ...] | list[str] = ()) -> None:
         """Raise :class:`InputError` (naming ``field``, default the name) unless ``dotted`` has an effect.
 
         The one rule the fit (``free``) and the atlas (``vary``) share: an unknown name, a rod field the
         rod does not use (``gap`` on a rod engaged at ``engage_time``, or the reverse) and
         ``friction.mu`` on a model whose friction never acts are errors, not silent no-ops or switches.
+        ``given``: the other names given with it (a rod's ``hardening`` acts when its ``yield_force`` is
+        given too, adding the slider).
         """
         field = field or dotted
         if dotted in self.parameter_names():
@@ -258,6 +261,8 @@ class Model:
         if rod is None:
             raise InputError(field, f"{dotted!r}: no rod {owner!r} (rods: {', '.join(r.name for r in self.rods)})")
         if key == "yield_force":  # a rod without a slider: giving it a yield force adds one
+            return
+        if key == "hardening" and f"{owner}.yield_force" in given:
             return
         if key == "hardening":
             raise InputError(field, f"{dotted} has no effect: rod {owner!r} has no slider (no yield_force); "
@@ -279,6 +284,8 @@ class Model:
         if key not in _ROD_NUMERIC:
             raise InputError(dotted, f"unknown rod parameter {key!r} (one of {', '.join(_ROD_NUMERIC)})")
         v = getattr(rod, key)
+        if v is None and key == "hardening" and rod.yield_force is not None:
+            return 0.0   # a slider without hardening given: H = 0
         if v is None and key in ("yield_force", "hardening"):
             raise InputError(dotted, f"rod {owner!r} has no {key} (no slider; set it in the model file)")
         if v is None:

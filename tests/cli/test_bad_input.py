@@ -497,3 +497,13 @@ def test_a_run_that_diverges_without_overflowing_is_refused(tmp_path, capsys):
     paper overflow there and were refused)."""
     f = write(tmp_path, "m.toml", NO_FRICTION.replace("eps = 1.0", "eps = 1e200"))
     expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, "long.eps", "|v| > 10")
+
+
+def test_a_sliders_hardening_is_varied_with_or_without_a_given_one(tmp_path, capsys):
+    """It was refused as "no slider" when the file gave the rod a yield_force but no hardening, and when the
+    yield force was varied in the same atlas."""
+    assert main(["atlas", str(TWO_ROD), "--vary", "short.yield_force=20:60:2", "--vary", "short.hardening=0:5:2",
+                 "--dt", "1e-3", "--no-progress", "--out", str(tmp_path / "o")]) == 0
+    rows = (tmp_path / "o" / "atlas.csv").read_text().splitlines()
+    assert len(rows) == 5 and all(",unfinished," in r for r in rows[1:])
+    capsys.readouterr()

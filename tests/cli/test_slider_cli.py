@@ -113,11 +113,11 @@ def test_dump_round_trip_and_dotted_names(tmp_path):
     (tmp_path / "d.toml").write_text(dump_model(m))
     assert load_model(tmp_path / "d.toml").rods == m.rods
     assert "long.yield_force" in m.parameter_names() and "long.hardening" in m.parameter_names()
-    assert "short.hardening" not in m.parameter_names()
+    # short has a slider without a hardening: H = 0, and its hardening is a parameter like any other (it was
+    # left out of the names, so atlas --vary and fit --free refused it as "no slider")
+    assert "short.hardening" in m.parameter_names() and m.value("short.hardening") == 0.0
     m2 = m.with_values({"long.yield_force": 3.0, "short.hardening": 0.5})
     assert m2.value("long.yield_force") == 3.0 and m2.rod("short").hardening == 0.5
-    with pytest.raises(InputError, match="short.hardening"):
-        m.value("short.hardening")
     plain = Model(rods=(Rod("a", 1.0, 0.5, 0.05, 10.0, gap=0.0),), simulation=Simulation(1.0, 1e-3))
     with pytest.raises(InputError, match="a.hardening: needs yield_force"):
         plain.with_values({"a.hardening": 1.0})

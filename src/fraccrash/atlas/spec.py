@@ -233,7 +233,7 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     names = [a.name for a in axes]
     for n in names:  # the rule fit's free names follow too: a name with no effect is an error
         try:
-            model.check_effective(n, "vary")
+            model.check_effective(n, "vary", names)
         except InputError as exc:
             raise InputError("vary", f"{exc.rule} (parameters of this model: "
                              f"{', '.join(model.parameter_names())})") from None

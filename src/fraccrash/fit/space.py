@@ -58,7 +58,7 @@ class _Space:
             seen.add(name)
             if name not in names:  # the rule atlas's `vary` follows too: a name with no effect is an error
                 try:
-                    model.check_effective(name, "free")
+                    model.check_effective(name, "free", free)
                 except InputError as exc:
                     raise InputError("free", f"{exc.rule} (parameters of this model: {', '.join(names)})") from None
         user = dict(bounds or {})
