@@ -463,3 +463,82 @@ def test_a_points_row_is_what_its_simulation_result_gives(case):
         assert "energy_created" in rows[-1]["invariants"].split()
     if case == "slider":
         assert any(r["script"] for r in rows) and all(r["max_crush"] > 0 for r in rows)
+
+
+# -- found by a tester (stop 16) ----------------------------------------------------------------------------
+SMALL = ["--vary", "friction.mu=0:8:4", "--dt", "1e-3", "--no-progress"]
+
+
+def _one_line_exit(argv, capsys, code, *needles):
+    assert main([str(a) for a in argv]) == code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0], err
+    for n in needles:
+        assert n in err[0], err[0]
+
+
+@pytest.mark.parametrize("damage", [b"\xff\xfe\x80garbage\n", b"xyz"])
+def test_a_damaged_partial_line_is_named_whatever_it_holds(tmp_path, capsys, damage):
+    """A non-UTF-8 line raised UnicodeDecodeError; a cell 'xyz' where a time belongs was copied into atlas.csv
+    (and broke the figure) when the line had the right number of cells."""
+    out = tmp_path / "a"
+    assert main(["atlas", str(TWO_ROD), *SMALL, "--out", str(out)]) == 0
+    (out / "atlas.csv").unlink()
+    lines = (out / "partial.csv").read_bytes().splitlines(keepends=True)
+    if damage == b"xyz":   # a well-formed line with one number replaced
+        cells = lines[2].decode().rstrip("\n").split(",")
+        cells[-4] = "xyz"
+        lines[2] = (",".join(cells) + "\n").encode()
+    else:
+        lines.insert(2, damage)
+    (out / "partial.csv").write_bytes(b"".join(lines))
+    capsys.readouterr()
+    _one_line_exit(["atlas", TWO_ROD, *SMALL, "--out", out], capsys, 2, "line 3 is damaged")
+
+
+def test_a_leftover_manifest_temporary_does_not_block_the_run(tmp_path, capsys):
+    out = tmp_path / "a"
+    out.mkdir()
+    (out / ".lock").touch()
+    (out / ".manifest.json.abc123def456.tmp").write_text("x")   # a kill inside the first manifest write
+    assert main(["atlas", str(TWO_ROD), *SMALL, "--out", str(out)]) == 0
+
+
+def test_a_dask_scheduler_without_workers_is_refused_not_waited_on():
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", scheduler_port=0,
+                      dashboard_address=None) as cluster:
+        with pytest.raises(InputError, match="has no workers"):
+            executor.make_executor(scheduler=cluster.scheduler_address, connect_timeout=5.0)
+    with pytest.raises(InputError, match="must be a Dask scheduler address"):
+        executor.check_scheduler_address("tcp://127.0.0.1:8786/", probe_timeout=None)
+
+
+def test_a_dead_worker_is_one_line_not_the_pools_traceback(tmp_path, capsys, monkeypatch):
+    """kill -9 (or the out-of-memory killer) on a pool worker raised BrokenProcessPool's traceback."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    cli = sys.modules["fraccrash.cli"]
+    build = cli.build_parser
+
+    def dies(args):
+        raise BrokenProcessPool("A process in the process pool was terminated abruptly")
+
+    def parser_whose_commands_die():
+        parser = build()
+        for action in parser._subparsers._group_actions:
+            for sub in action.choices.values():
+                sub.set_defaults(func=dies)
+        return parser
+    monkeypatch.setattr(cli, "build_parser", parser_whose_commands_die)
+    _one_line_exit(["atlas", TWO_ROD, *SMALL, "--out", tmp_path / "a"], capsys, 1, "worker process died", "resume")
+
+
+def test_a_lone_string_for_vary_or_log_is_named():
+    m = fc.load_model(TWO_ROD)
+    with pytest.raises(InputError, match="^vary: must be a list"):
+        atlas.make_spec(m, "friction.mu=0:1:3")
+    with pytest.raises(InputError, match="^log: must be a list"):
+        atlas.make_spec(m, ["friction.mu=0.1:1:3"], log="friction.mu")

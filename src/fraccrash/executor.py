@@ -88,9 +88,15 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
             raise InputError("scheduler", "needs Dask: pip install 'fraccrash[dask]'") from None
         try:
             client = Client(scheduler, timeout=connect_timeout, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:  # unreachable, or not an address
-            raise InputError("scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}") from None
+        except Exception as exc:  # unreachable, not an address, or tls:// without its security settings
+            reason = " ".join(str(exc).split()) or exc.__class__.__name__
+            raise InputError("scheduler", f"cannot connect to a Dask scheduler at {scheduler}: {reason}") from None
         slots = sum(client.nthreads().values())  # threads per worker, summed
+        if slots == 0:
+            # a scheduler without workers accepts the tasks and never runs them: the run waited for good
+            client.close()
+            raise InputError("scheduler", f"the Dask scheduler at {scheduler} has no workers: start one "
+                                          f"(`dask worker {scheduler}`) before the run")
         executor = client.get_executor(pure=False)
 
         def close() -> None:
@@ -113,7 +119,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None,
     return ExecutorHandle(InProcessExecutor(), 1, "in-process")
 
 
-_SCHEDULER_RE = re.compile(r"^(?:(tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})/?$")
+_SCHEDULER_RE = re.compile(r"^(?:(tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
 
 def check_scheduler_address(address: str, probe_timeout: float | None = 3.0) -> None:

@@ -216,6 +216,9 @@ def make_spec(model: Model, vary: Sequence[str | Axis], log: Iterable[str] = (),
     """
     if not isinstance(model, Model):
         raise InputError("model", f"must be a fraccrash.Model, got {type(model).__name__}")
+    for name, given in (("vary", vary), ("log", log)):
+        if isinstance(given, str):   # a lone string would be read letter by letter ("got 17", "i given twice")
+            raise InputError(name, f"must be a list of names or specs, got the string {given!r}: wrap it in a list")
     log = list(log)
     twice = next((n for i, n in enumerate(log) if n in log[:i]), None)
     if twice is not None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .. import __version__
-from .._files import atomic_write
+from .._files import atomic_write, is_temporary
 from ..errors import InputError
 from ..events import Script
 
@@ -56,6 +57,28 @@ def format_row(spec: AtlasSpec, row: dict[str, Any]) -> list[str]:
             out.append(format(float(v), ".12g"))
     return out
 
+_TEXT_COLUMNS = ("invariants", "error")
+
+
+def _cell_ok(kind: str, cell: str) -> bool:
+    """Whether a stored cell is what its column holds: a script name (or empty), text, or a number (or empty: a
+    missing event). A line with the right number of cells may still be damaged ("xyz" for a time was copied
+    into atlas.csv, and broke the figure)."""
+    if kind == "text":
+        return True
+    if kind == "script":
+        return cell == "" or cell in _SCRIPTS
+    if cell == "":
+        return True
+    try:
+        return math.isfinite(float(cell))
+    except ValueError:
+        return False
+
+
+_SCRIPTS = frozenset(s.value for s in Script)
+
+
 # -- store ----------------------------------------------------------------------------------------------
 def _csv_line(cells: Sequence[str]) -> str:
     buf = io.StringIO()
@@ -75,6 +98,8 @@ class AtlasStore:
         self.dir = Path(directory)
         self.spec = spec
         self.header = ["index", *spec.columns()]
+        self._kinds = ["script" if c == "script" else "text" if c in _TEXT_COLUMNS else "number"
+                       for c in spec.columns()]
         self.cells: list[list[str] | None] = [None] * spec.size
         """Stored cells per grid index (None while missing)."""
         self.done = 0
@@ -95,7 +120,8 @@ class AtlasStore:
             return
         mpath = d / MANIFEST
         if not mpath.exists():
-            if any(p.name != LOCK for p in d.iterdir()):
+            # a kill during the first manifest write leaves its temporary: the run may go on over it
+            if any(p.name != LOCK and not is_temporary(p.name) for p in d.iterdir()):
                 raise InputError("out", f"{d} is not empty and holds no atlas ({MANIFEST} missing); "
                                           "give a new or empty directory")
             return
@@ -152,7 +178,13 @@ class AtlasStore:
             data = data[:end]
         if not data:
             return
-        lines = data.decode("utf-8").splitlines()
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            lineno = data.count(b"\n", 0, exc.start) + 1
+            raise InputError("out", f"{path} line {lineno} is damaged (not UTF-8 text); delete that line to "
+                                    "resume") from None
+        lines = text.splitlines()
         header = next(csv.reader([lines[0]]))
         if header != self.header:
             raise InputError("out", f"{path} has other columns than this atlas; delete the directory")
@@ -163,6 +195,8 @@ class AtlasStore:
                 ok = len(cells) == width and 0 <= index < self.spec.size
             except (ValueError, IndexError):
                 ok = False
+            if ok:
+                ok = all(_cell_ok(kind, cell) for kind, cell in zip(self._kinds, cells[1:]))
             if not ok:
                 raise InputError("out", f"{path} line {lineno} is damaged; delete that line to resume")
             if self.cells[index] is None:  # the first copy wins; a duplicate cannot differ (same inputs)

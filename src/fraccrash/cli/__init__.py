@@ -11,6 +11,7 @@ output written; the library itself prints nothing.
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import BrokenExecutor
 import re
 import sys
 import warnings
@@ -105,6 +106,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fraccrash: interrupted", file=sys.stderr)
         return 130
+    except BrokenExecutor as exc:
+        # a worker process died (killed, or by the out-of-memory killer): not bad input, and what was finished
+        # is on disk (an atlas resumes from it), so one line instead of the pool's traceback
+        print(f"fraccrash: error: a worker process died ({exc.__class__.__name__}: killed, or out of memory); "
+              "work finished before it is kept: run the same command again to resume an atlas", file=sys.stderr)
+        return 1
     finally:
         from ._output import end_compilation_notice
 
