@@ -496,7 +496,7 @@ def test_a_run_that_diverges_without_overflowing_is_refused(tmp_path, capsys):
     """pt2 at eps = 1e200 wrote v = -6.7e14 from an impact speed of 1, with only an invariant warning (gl and
     paper overflow there and were refused)."""
     f = write(tmp_path, "m.toml", NO_FRICTION.replace("eps = 1.0", "eps = 1e200"))
-    expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, "long.eps", "|v| > 10")
+    expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, "long.eps", "|v| > 1000")
 
 
 def test_a_sliders_hardening_is_varied_with_or_without_a_given_one(tmp_path, capsys):

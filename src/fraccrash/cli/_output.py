@@ -349,8 +349,11 @@ def end_compilation_notice() -> None:
         _LISTENER = None
 
 
-DIVERGED_SPEED = 10.0
-"""|v| above this (dimensionless: times the impact speed) is a diverged run, refused like an overflow."""
+DIVERGED_SPEED = 1e3
+"""|v| above this (dimensionless: times the impact speed) is a diverged run, refused like an overflow. A
+passive model never exceeds 1; a run between 1 and this is written with its violated invariants flagged
+(gl at eps = 1e8, dt = 1e-4 reaches 19.6 and creates 404 KE(0): docs/numerics.md), one beyond it holds no
+simulation any more (pt2 at eps = 1e200 wrote v = -6.7e14)."""
 
 
 def check_finite_result(result, model) -> None:
@@ -364,8 +367,8 @@ def check_finite_result(result, model) -> None:
     for name, arr in series.items():
         bad = ~np.isfinite(arr)
         if name == "v":
-            # a passive model never moves faster than it hit (|v| <= 1, its kinetic energy can only fall): ten
-            # times that is a scheme that diverged without overflowing (pt2 at eps = 1e200 wrote v = -6.7e14)
+            # a passive model never moves faster than it hit (|v| <= 1, its kinetic energy can only fall): far
+            # beyond that a scheme diverged without overflowing (see DIVERGED_SPEED)
             bad |= np.abs(np.nan_to_num(arr)) > DIVERGED_SPEED
         if bad.any():
             scale = model.units.time if model.units else 1.0
