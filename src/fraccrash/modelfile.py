@@ -168,6 +168,13 @@ def _rod(index: int, table: dict[str, Any], units: SIUnits | None) -> Rod:
         # the slider's force with the force scale m g, its hardening stiffness like the rod's (eq. 6)
         fy = None if fy is None else fy / units.force
         hard = None if hard is None else units.stiffness_to_eps(hard)
+        # a finite SI value whose dimensionless one over- or underflows: named by the file's own field (it was
+        # reported as "long.eps: must be finite, got inf", a field an SI file does not have)
+        for key, si_value, value in (("tau_x", table["tau_x"], tau_x), ("tau_f", table["tau_f"], tau_f),
+                                     ("stiffness", table[stiff_key], stiffness)):
+            if not math.isfinite(value) or (value == 0.0 and float(si_value) != 0.0):
+                raise InputError(f"{label}.{key}", f"{float(si_value):g} in SI is {value:g} dimensionless (eq. 6 "
+                                 f"with this file's [units]): outside the range of double precision")
     return Rod(name=table["name"], alpha=alpha, tau_x=tau_x, tau_f=tau_f, eps=stiffness, gap=gap,
                engage_time=engage, yield_force=fy, hardening=hard)
 

@@ -507,3 +507,10 @@ def test_a_sliders_hardening_is_varied_with_or_without_a_given_one(tmp_path, cap
     rows = (tmp_path / "o" / "atlas.csv").read_text().splitlines()
     assert len(rows) == 5 and all(",unfinished," in r for r in rows[1:])
     capsys.readouterr()
+
+
+def test_an_si_value_whose_dimensionless_one_overflows_is_named_by_its_own_field(tmp_path, capsys):
+    """stiffness = 1e308 N/m was reported as "long.eps: must be finite, got inf" (no eps in an SI file)."""
+    f = write(tmp_path, "m.toml", SI_HEAD.format(v0=9.7, g=9.81).replace("stiffness = 1e5", "stiffness = 1e308"))
+    err = expect_refusal(["simulate", f, "--out", tmp_path / "o"], capsys, "long.stiffness", "double precision")
+    assert "eps" not in err
