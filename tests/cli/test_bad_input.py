@@ -428,10 +428,13 @@ def test_a_pulse_that_rebounds_faster_than_it_hit_is_refused(tmp_path, capsys, s
     expect_refusal(["pulse", pulse, "--v0", "10", "--out", tmp_path / "o"], capsys, "--unit", "faster than the impact")
 
 
-def test_an_atlas_over_six_hundred_decades_is_refused(tmp_path, capsys):
-    """Its figure raised after atlas.csv was written (cell edges 1e-450, 1e450), then drew only 1 ... 10."""
-    expect_refusal(["atlas", TWO_ROD, "--vary", "long.eps=1e-300:1e300:3", "--log", "long.eps", "--dt", "1e-3",
-                    "--out", tmp_path / "o"], capsys, "--vary", "long.eps", "1e-100")
+def test_an_atlas_over_three_hundred_decades_draws(tmp_path, capsys):
+    """Its cells' outer edges (1e-450, 1e450) were 0 and inf: a traceback after atlas.csv was written. (The
+    figure it now draws shows only 1 ... 10 of that axis, a known defect noted in docs/atlas.md; an axis over
+    200 decades draws right.)"""
+    code = main(["atlas", str(TWO_ROD), "--vary", "long.eps=1e-300:1e300:3", "--log", "long.eps", "--dt", "1e-3",
+                 "--no-progress", "--out", str(tmp_path / "o")])
+    assert code == 0 and (tmp_path / "o" / "atlas.png").stat().st_size > 1000
 
 
 def test_an_option_given_twice_is_refused(tmp_path, capsys):

@@ -112,7 +112,7 @@ def test_missing_mass_and_a_record_without_impact(tmp_path, capsys):
 
 def test_a_zener_candidate_never_ends_above_the_kelvin_voigt_fit_it_contains(tmp_path, capsys):
     """A pulse made by two Kelvin-Voigt rods (simulated in SI, unfiltered): the Zener candidates (tau_f = 0 is
-    Kelvin-Voigt) ended 3.5 and 2.9 times above the Kelvin-Voigt SSE, since they did not start from it and a
+    Kelvin-Voigt) ended 3.6 and 2.8 times above the Kelvin-Voigt SSE, since they did not start from it and a
     start on tau_f's bound was moved inside before the search; each now ends at or below it."""
     from fraccrash.pulse.writers import write_result_csv
 

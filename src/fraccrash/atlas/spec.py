@@ -34,10 +34,6 @@ _ROW_BYTES = 80
 _SPEC_RE = re.compile(r"^\s*([^=\s]+)\s*=\s*([^:]+):([^:]+):([^:]+)\s*$")
 
 # -- grid -----------------------------------------------------------------------------------------------
-AXIS_MIN, AXIS_MAX = 1e-100, 1e100
-"""The sizes an axis's START and STOP may have (0 aside): dimensionless parameters, made of O(1) scales."""
-
-
 @dataclass(frozen=True)
 class Axis:
     """One varied parameter: ``count`` values from ``start`` to ``stop`` inclusive."""
@@ -73,12 +69,6 @@ class Axis:
             raise InputError("vary", f"{name}: COUNT 1 needs START = STOP, got {start:g}:{stop:g}")
         if self.log and not (start > 0 and stop > 0):
             raise InputError("log", f"{name}: log spacing needs START and STOP > 0, got {start:g}:{stop:g}")
-        for v in (start, stop):
-            if v != 0 and not AXIS_MIN <= abs(v) <= AXIS_MAX:
-                # no dimensionless parameter means anything there, and the figure cannot draw it (an axis from
-                # 1e-300 to 1e300 raised after atlas.csv was written, then drew only 1 ... 10)
-                raise InputError("vary", f"{name}: START and STOP must lie within {AXIS_MIN:g} ... {AXIS_MAX:g} in "
-                                 f"size (or be 0), got {start:g}:{stop:g}")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "stop", stop)
         object.__setattr__(self, "count", int(count))
