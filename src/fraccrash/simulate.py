@@ -110,6 +110,12 @@ def unresolved_contact(model: Model, events: Sequence[Event], dt: float) -> str 
         One sentence naming the contact, omega, omega dt and the step that would resolve it; None when every
         contact is resolved.
     """
+    # each rod's modulus k(w) rises from eps to its glassy eps tau_x / tau_f, so the frequency on any set of
+    # rods is at most sqrt of the sum of those: when even that is resolved, no contact needs the fixed point
+    # (19 us a run otherwise; the paper's models stop here)
+    bound = math.sqrt(sum(r.eps * max(1.0, r.tau_x / r.tau_f) if r.tau_f > 0 else math.inf for r in model.rods))
+    if bound * dt <= RESOLVE_LIMIT:
+        return None
     laws = {r.name: r for r in model.rods}
     touching: set[str] = set()
     worst = (0.0, None, ())
