@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import Enum
 
@@ -63,6 +64,18 @@ class Event:
 
     def as_dict(self) -> dict:
         return {"t": self.t, "kind": self.kind.value, "rod": self.rod}
+
+
+def in_contact_after(events) -> Iterator[tuple[Event, frozenset[str]]]:
+    """Each event with the rods in contact right after it: a contact or re-contact adds its rod, a
+    separation removes it (the replay :func:`classify` makes, for code that reads the contact sets)."""
+    touching: set[str] = set()
+    for ev in events:
+        if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
+            touching.add(ev.rod)
+        elif ev.kind is EventKind.SEPARATION:
+            touching.discard(ev.rod)
+        yield ev, frozenset(touching)
 
 
 def classify(events: tuple[Event, ...], rod_names: tuple[str, ...]) -> Script:

@@ -28,12 +28,12 @@ def check_finite(field: str, value: object) -> float:
     return value
 
 
-def distinct(value: float, bound: float) -> tuple[str, str]:
-    """``value`` and the ``bound`` it breaks as an error message shows them: with 6 significant digits, or as
-    many more as it takes for two different numbers not to look alike (alpha = 1.0000001 against the bound
-    1 showed "got 1")."""
-    for digits in range(6, 18):
-        a, b = f"{float(value):.{digits}g}", f"{float(bound):.{digits}g}"
+def distinct(value: float, bound: float, digits: int = 6) -> tuple[str, str]:
+    """``value`` and the ``bound`` it breaks as an error message shows them: with ``digits`` significant
+    digits, or as many more as it takes for two different numbers not to look alike (alpha = 1.0000001
+    against the bound 1 showed "got 1")."""
+    for k in range(digits, 18):
+        a, b = f"{float(value):.{k}g}", f"{float(bound):.{k}g}"
         if a != b or float(value) == float(bound):
             return a, b
     return repr(float(value)), repr(float(bound))

@@ -8,9 +8,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import InputError
-from .events import Event, EventKind, classify
+from .events import Event, EventKind, classify, in_contact_after
 from .model import Model, check_settings, check_tolerances
-from .rheology import contact_frequency
+from .rheology import contact_frequency, distinct
 from .result import SimulationResult, Stepping, phase_labels
 from .schemes import RawTrajectory, Scheme, check_slider_support, check_tolerance_support, get_scheme
 
@@ -117,29 +117,23 @@ def unresolved_contact(model: Model, events: Sequence[Event], dt: float) -> str 
     if bound * dt <= RESOLVE_LIMIT:
         return None
     laws = {r.name: r for r in model.rods}
-    touching: set[str] = set()
     worst = (0.0, None, ())
-    for ev in events:
-        if ev.kind is EventKind.SEPARATION:
-            touching.discard(ev.rod)
-        elif ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
-            touching.add(ev.rod)
+    for ev, touching in in_contact_after(events):
+        if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
             w = contact_frequency(laws[k] for k in sorted(touching))
             if w > worst[0]:
                 worst = (w, ev.t, tuple(k for k in laws if k in touching))
     w, t, rods = worst
     if w * dt <= RESOLVE_LIMIT:
         return None
-    wdt = w * dt
-    digits = 3
-    while digits < 8 and float(f"{wdt:.{digits}g}") <= RESOLVE_LIMIT:
-        digits += 1
+    shown_wdt = distinct(w * dt, RESOLVE_LIMIT, digits=3)[0]
     scale, unit = (model.units.time, " s") if model.units is not None else (1.0, "")
     advice = RESOLVE_LIMIT / w * scale
-    advice = math.floor(advice / 10 ** math.floor(math.log10(advice) - 1)) * 10 ** math.floor(math.log10(advice) - 1)
+    step = 10.0 ** math.floor(math.log10(advice) - 1)   # advice rounded down to 2 significant digits
+    advice = math.floor(advice / step) * step
     return (f"dt = {dt * scale:g}{unit} does not resolve the contact at t = {t * scale:.6g}{unit} (rods in contact: "
             f"{', '.join(rods)}): the block's natural frequency on them is omega = {w / scale:.4g}"
-            f"{' rad/s' if unit else ''}, omega dt = {wdt:.{digits}g} > {RESOLVE_LIMIT:g}, where fixed steps have "
+            f"{' rad/s' if unit else ''}, omega dt = {shown_wdt} > {RESOLVE_LIMIT:g}, where fixed steps have "
             f"not reached their order and x can be off by percents of the crush; use dt <= {advice:.2g}{unit} or "
             f"error-controlled steps (rtol, scheme pt2)")
 
@@ -181,14 +175,10 @@ def recontact_after_end(model: Model, raw: RawTrajectory) -> str | None:
         x_rest = x - v * v / (2.0 * mu)
     else:
         return None
-    touching: set[str] = set()
-    contact_x: dict[str, float] = {}
-    for ev in raw.events:
-        if ev.kind in (EventKind.CONTACT, EventKind.RECONTACT):
-            touching.add(ev.rod)
-            contact_x.setdefault(ev.rod, float(np.interp(ev.t, raw.t, raw.x)))
-        elif ev.kind is EventKind.SEPARATION:
-            touching.discard(ev.rod)
+    states = list(in_contact_after(raw.events))
+    touching = states[-1][1]   # the run ended with an impact-end event, so there are states
+    # where each rod first touched: its reference when it engaged at a time
+    contact_x = {ev.rod: float(np.interp(ev.t, raw.t, raw.x)) for ev, _ in states if ev.kind is EventKind.CONTACT}
     back = []
     for i, rod in enumerate(model.rods):
         if rod.name in touching or rod.name not in contact_x:
