@@ -142,9 +142,7 @@ class FitResult:
         log_time = math.log(self.data_units.time)
         for i, name in enumerate(self.free):
             owner, key = name.split(".")
-            value = self.params[name]
-            G[i, i] = params[si_free[i]] / value if value != 0 else _si_value(name, 1.0, self.model,
-                                                                              self.data_units)[1]
+            G[i, i] = _si_value(name, 1.0, self.model, self.data_units)[1]   # each SI value is linear in its own
             alpha = f"{owner}.alpha"
             if key in ("tau_x", "tau_f") and alpha in self.free:
                 G[i, self.free.index(alpha)] = params[si_free[i]] * log_time   # d/d alpha of tau (v0/g)^alpha

@@ -19,7 +19,7 @@ from ..schemes import Scheme, get_scheme
 from .evaluation import FIT_SCHEME, series_values
 from .result import FitResult, information_criteria
 from .space import _Space
-from .uncertainty import _bound_warnings, _covariance, _jacobian, _profile
+from .uncertainty import _bound_warnings, _covariance, _jacobian, _profile, informative
 
 
 CORRELATION_WARN = 0.95
@@ -171,10 +171,7 @@ def fit(model: Model, data: Dataset, free: Sequence[str], *, scheme: str | Schem
     D = space.jacobian_to_natural(theta)
     Jn = J @ np.linalg.inv(D)
     values = space.values(theta)
-    # x(0) = 0 and v(0) = 1 are the initial conditions (eq. 9) whatever the parameters: a point at t = 0 carries
-    # no information then; a(0) = -sum f(0) - q(0) depends on them (a Kelvin-Voigt rod: -eps tau_x)
-    informative = len(data) if data.quantity == "acceleration" else int(np.count_nonzero(data.t > 0))
-    dof = informative - p
+    dof = informative(data) - p
     warnings: list[str] = []
     cov = _covariance(Jn, sse, dof, warnings, data, space.free)
     with np.errstate(invalid="ignore"):

@@ -38,9 +38,16 @@ def _jacobian(fun, theta, lo, hi, f0) -> np.ndarray:
     return J
 
 
+def informative(data: Dataset) -> int:
+    """The points that carry information about the parameters: x(0) = 0 and v(0) = 1 are the initial
+    conditions (eq. 9) whatever the parameters, so a displacement or velocity point at t = 0 does not; an
+    acceleration point does (a(0) = -sum f(0) - q(0): -eps tau_x for a Kelvin-Voigt rod)."""
+    return len(data) if data.quantity == "acceleration" else int(np.count_nonzero(data.t > 0))
+
+
 def _covariance(J: np.ndarray, sse: float, dof: int, warnings: list[str], data: Dataset,
                 names: Sequence[str] | None = None) -> np.ndarray | None:
-    if np.any(data.t <= 0) and data.quantity != "acceleration":
+    if informative(data) < len(data):
         initial = "v(0) = 1" if data.quantity == "velocity" else "x(0) = 0"
         warnings.append(f"the data point at t = 0 is fixed by the initial condition {initial} (eq. 9) and carries "
                         "no information about the parameters; it is not counted in the degrees of freedom.")
